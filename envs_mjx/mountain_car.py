@@ -1,0 +1,125 @@
+"""Mountain Car with k position axes: MountainCar2D (k=1), 3D (k=2), 4D (k=3).
+
+k=1 is Gymnasium's MountainCar-v0 exactly (same update order, bounds, termination);
+k=2, 3 are Taylor et al.'s 3D Mountain Car and seed 000's 4D variant (§4.1): the same
+per-axis physics on every axis, actions "coast, -x, +x, -y, +y[, -z, +z]".
+
+Per axis i:  v_i += push_i * force + cos(3 x_i) * (-gravity);  v_i clipped to ±max_speed;
+x_i += v_i;  x_i clipped to [min_position, max_position];  v_i = 0 when x_i is clipped
+at the lower bound moving left (and, for k >= 2, at the upper bound moving right, where
+the goal does not end the episode on that axis alone).
+Terminated when every x_i >= goal_position and every v_i >= goal_velocity.
+Reward: ``step_reward`` per step, ``goal_reward`` instead on the step reaching the goal
+(seed 000 §4.1: -1 per step and +100 at the goal; Gymnasium: -1 on every step).
+
+Start distribution (traced ``start_mode``): 0 = Gymnasium's (x ~ U[-0.6, -0.4], v = 0);
+1 = seed 000's "random position at a random velocity", uniform over the whole
+position × velocity box. Seed 000 prints the velocity range as ±.007; we read it as the
+standard ±0.07 (the car's actual speed bound) and document that choice here.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from envs_mjx import spaces
+from envs_mjx.core import Environment
+
+
+@struct.dataclass
+class MountainCarParams:
+    max_steps: int = 200
+    step_reward: float = -1.0
+    goal_reward: float = -1.0
+    start_mode: int = 0  # 0: Gymnasium start, 1: uniform over the whole state box
+    goal_velocity: float = 0.0
+    force: float = 0.001
+    gravity: float = 0.0025
+    min_position: float = -1.2
+    max_position: float = 0.6
+    max_speed: float = 0.07
+    goal_position: float = 0.5
+
+
+@struct.dataclass
+class MountainCarState:
+    position: jax.Array  # [k]
+    velocity: jax.Array  # [k]
+    time: jax.Array  # int32 scalar
+
+
+class MountainCar(Environment):
+    """Mountain Car with ``n_axes`` position axes (static)."""
+
+    def __init__(self, n_axes: int = 1):
+        if int(n_axes) not in (1, 2, 3):
+            raise ValueError(f"n_axes must be 1, 2 or 3, got {n_axes!r}")
+        self.n_axes = int(n_axes)
+        self.name = f"MountainCar{self.n_axes + 1}D"
+        # push per action and axis, in {-1, 0, +1}
+        if self.n_axes == 1:
+            table = np.array([[-1.0], [0.0], [1.0]])  # Gymnasium: 0 left, 1 none, 2 right
+        else:
+            table = np.zeros((1 + 2 * self.n_axes, self.n_axes))
+            for i in range(self.n_axes):
+                table[1 + 2 * i, i] = -1.0
+                table[2 + 2 * i, i] = 1.0
+        self._push = table
+
+    def default_params(self) -> MountainCarParams:
+        if self.n_axes == 1:
+            return MountainCarParams()
+        # seed 000 §4.1: -1 per step, +100 at the goal, random start; long episodes
+        return MountainCarParams(max_steps=2000, goal_reward=100.0, start_mode=1, goal_velocity=-np.inf)
+
+    @property
+    def n_actions(self) -> int:
+        return len(self._push)
+
+    def reset_env(self, key, params):
+        dtype = jnp.zeros(()).dtype
+        k = self.n_axes
+        kg, kx, kv = jax.random.split(key, 3)
+        gym_x = jax.random.uniform(kg, (k,), dtype, -0.6, -0.4)
+        box_x = jax.random.uniform(kx, (k,), dtype, params.min_position, params.max_position)
+        box_v = jax.random.uniform(kv, (k,), dtype, -params.max_speed, params.max_speed)
+        uniform = params.start_mode == 1
+        state = MountainCarState(
+            position=jnp.where(uniform, box_x, gym_x),
+            velocity=jnp.where(uniform, box_v, jnp.zeros((k,), dtype)),
+            time=jnp.zeros((), jnp.int32),
+        )
+        return self._obs(state), state
+
+    def step_env(self, key, state, action, params):
+        push = jnp.asarray(self._push, state.velocity.dtype)[action]
+        x, v = state.position, state.velocity
+        # same operation order as Gymnasium's MountainCarEnv.step, for bit-exactness
+        v = v + push * params.force + jnp.cos(3 * x) * (-params.gravity)
+        v = jnp.clip(v, -params.max_speed, params.max_speed)
+        x = x + v
+        x = jnp.clip(x, params.min_position, params.max_position)
+        at_low = (x == params.min_position) & (v < 0)
+        at_high = (x == params.max_position) & (v > 0) & (self.n_axes > 1)
+        v = jnp.where(at_low | at_high, jnp.zeros_like(v), v)
+        terminated = jnp.all(x >= params.goal_position) & jnp.all(v >= params.goal_velocity)
+        reward = jnp.where(terminated, params.goal_reward, params.step_reward).astype(v.dtype)
+        state = state.replace(position=x, velocity=v)
+        return self._obs(state), state, reward, terminated, {}
+
+    def _obs(self, state):
+        return jnp.concatenate([state.position, state.velocity])
+
+    def observation_space(self, params):
+        k = self.n_axes
+        low = [params.min_position] * k + [-params.max_speed] * k
+        high = [params.max_position] * k + [params.max_speed] * k
+        return spaces.Box.of(np.asarray(low, np.float64), np.asarray(high, np.float64))
+
+    def action_space(self, params):
+        return spaces.Discrete(self.n_actions)
+
+    def __repr__(self):
+        return f"MountainCar(n_axes={self.n_axes})"

@@ -1,0 +1,124 @@
+"""Typed, range-checked config fields, shared by every config section.
+
+A schema is ``{key: Field}``; ``validate(section, values, schema)`` returns a dict with
+defaults filled in or raises ``ConfigError`` whose one-line message names the key
+(dotted path) and what is allowed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A malformed config; ``str(err)`` is one line naming the key and what is allowed."""
+
+
+_REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Field:
+    type: type  # int, float, bool, str, list or dict
+    default: Any = _REQUIRED
+    min: float | None = None
+    max: float | None = None
+    choices: tuple | None = None
+    doc: str = ""
+    item_type: type | None = None  # element type for lists
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def required(self) -> bool:
+        return self.default is _REQUIRED
+
+    def allowed(self) -> str:
+        if self.choices is not None:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        name = self.type.__name__ if self.item_type is None else f"list of {self.item_type.__name__}"
+        lo = "-inf" if self.min is None else repr(self.min)
+        hi = "inf" if self.max is None else repr(self.max)
+        if self.type in (int, float) and (self.min is not None or self.max is not None):
+            return f"{name} in [{lo}, {hi}]"
+        if self.item_type in (int, float) and (self.min is not None or self.max is not None):
+            return f"{name} with values in [{lo}, {hi}]"
+        return name
+
+
+def _coerce_scalar(value, typ):
+    if typ is bool:
+        if isinstance(value, bool):
+            return value
+        raise TypeError
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise TypeError
+        return value
+    if typ is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, str):
+                try:
+                    return float(value)  # YAML 1.1 reads "1e-3" as a string
+                except ValueError:
+                    raise TypeError from None
+            raise TypeError
+        return float(value)
+    if typ is str:
+        if not isinstance(value, str):
+            raise TypeError
+        return value
+    if typ is dict:
+        if not isinstance(value, dict):
+            raise TypeError
+        return value
+    raise TypeError
+
+
+def check_value(path: str, value, spec: Field):
+    """Coerce and check one value against ``spec``; raise ConfigError naming ``path``."""
+    try:
+        if spec.type is list:
+            if not isinstance(value, (list, tuple)):
+                raise TypeError
+            out = [(_coerce_scalar(v, spec.item_type) if spec.item_type else v) for v in value]
+            values = out
+        else:
+            out = _coerce_scalar(value, spec.type)
+            values = [out]
+    except TypeError:
+        raise ConfigError(f"{path}: expected {spec.allowed()}, got {value!r}") from None
+    for v in values:
+        if spec.choices is not None and v not in spec.choices:
+            raise ConfigError(f"{path}: expected {spec.allowed()}, got {v!r}")
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            if isinstance(v, float) and math.isnan(v):
+                raise ConfigError(f"{path}: expected {spec.allowed()}, got nan")
+            if (spec.min is not None and v < spec.min) or (spec.max is not None and v > spec.max):
+                raise ConfigError(f"{path}: expected {spec.allowed()}, got {v!r}")
+    return out
+
+
+def validate(section: str, values, schema: dict[str, Field]) -> dict:
+    """Validate mapping ``values`` against ``schema``; fill defaults; reject unknown keys."""
+    if values is None:
+        values = {}
+    if not isinstance(values, dict):
+        raise ConfigError(f"{section}: expected a mapping, got {type(values).__name__} {values!r}")
+    unknown = [k for k in values if k not in schema]
+    if unknown:
+        raise ConfigError(
+            f"{section}.{unknown[0]}: unknown key; allowed: {', '.join(sorted(schema)) or '(none)'}"
+        )
+    out = {}
+    for key, spec in schema.items():
+        path = f"{section}.{key}" if section else key
+        if key in values:
+            out[key] = check_value(path, values[key], spec)
+        elif spec.required:
+            raise ConfigError(f"{path}: required key missing; expected {spec.allowed()}")
+        else:
+            out[key] = spec.default
+    return out
