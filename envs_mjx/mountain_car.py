@@ -96,8 +96,9 @@ class MountainCar(Environment):
     def step_env(self, key, state, action, params):
         push = jnp.asarray(self._push, state.velocity.dtype)[action]
         x, v = state.position, state.velocity
-        # same operation order as Gymnasium's MountainCarEnv.step, for bit-exactness
-        v = v + push * params.force + jnp.cos(3 * x) * (-params.gravity)
+        # same operation order as Gymnasium's ``velocity += (a-1)*force + cos(3x)*(-gravity)``
+        # (right-hand side summed first), for bit-exactness in float64
+        v = v + (push * params.force + jnp.cos(3 * x) * (-params.gravity))
         v = jnp.clip(v, -params.max_speed, params.max_speed)
         x = x + v
         x = jnp.clip(x, params.min_position, params.max_position)

@@ -1,0 +1,193 @@
+"""The sweep engine: a config's variants × grid points × seeds as chunked, sharded, resumable jits.
+
+For each variant (one static config): build the flattened batch (grid point × seed),
+plan memory groups, then per group run ``init`` and chunks of K updates, each chunk one
+jitted ``vmap`` call over the batch laid across devices. Between chunks: progress,
+NaN/Inf flags per element, and an atomic checkpoint of the whole carry. At the end:
+tidy Parquet tables, ``summary.json`` and plots (see DESIGN.md, results format).
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pyarrow as pa
+import yaml
+
+import envs_mjx
+from jaxrl_hrc import memory, results
+from jaxrl_hrc.algorithms import get_algorithm
+from jaxrl_hrc.atomic import atomic_write_json, atomic_write_text
+from jaxrl_hrc.checkpoint import load_checkpoint, save_checkpoint
+from jaxrl_hrc.config import ExperimentConfig
+from jaxrl_hrc.grid import build_batch, grid_points, take
+from jaxrl_hrc.run_info import device_name, run_info
+from jaxrl_hrc.sharding import batch_mesh, pad_batch, padded_size, shard_batch
+from jaxrl_hrc.trainer import run_updates
+
+
+class RunDirError(RuntimeError):
+    """The output folder holds another run (or nothing to resume)."""
+
+
+def resolved_config(cfg: ExperimentConfig) -> dict:
+    """The config with every default filled in, as written to ``config.yaml``."""
+    return {
+        "experiment": cfg.experiment,
+        "description": cfg.description,
+        "variants": [
+            {"name": v.name, "algo": v.algo, "env": {"name": v.env_name, "static": v.env_static, "params": v.env_params},
+             "static": v.static, "hparams": v.hparams}
+            for v in cfg.variants
+        ],
+        "sweep": {"seeds": cfg.seeds, "seed_offset": cfg.seed_offset, "mode": cfg.mode, "axes": cfg.axes},
+        "run": cfg.run,
+    }
+
+
+def _fingerprint(resolved: dict) -> str:
+    return hashlib.sha256(json.dumps(resolved, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _all_finite(carry):
+    leaves = [x for x in jax.tree_util.tree_leaves(carry) if jnp.issubdtype(x.dtype, jnp.inexact)]
+    ok = jnp.ones((), bool)
+    for x in leaves:
+        ok = ok & jnp.all(jnp.isfinite(x))
+    return ok
+
+
+class _Compiled:
+    """The jitted pieces of one variant (compiled once per static config and chunk size)."""
+
+    def __init__(self, trainer):
+        self.trainer = trainer
+        self.init = jax.jit(jax.vmap(trainer.init))
+        self.metrics = jax.jit(jax.vmap(trainer.metrics))
+        self.finite = jax.jit(jax.vmap(_all_finite))
+        self._chunks = {}
+
+    def chunk(self, n: int):
+        if n not in self._chunks:
+            fn = lambda c, h, p: run_updates(self.trainer, c, h, p, n)  # noqa: E731
+            self._chunks[n] = jax.jit(jax.vmap(fn), donate_argnums=0)
+        return self._chunks[n]
+
+
+def _latest_mean_return(metrics) -> float:
+    ret, n = np.asarray(metrics["episode_return"]), np.asarray(metrics["n_episodes"])
+    cap = ret.shape[1]
+    last = [ret[b, min(n[b], cap) - 1] for b in range(ret.shape[0]) if n[b] > 0]
+    return float(np.mean(last)) if last else float("nan")
+
+
+def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_base, chunks: int,
+               checkpoint: bool, resume: bool, progress):
+    """Run one memory group to the end; returns (metrics as numpy, nan_flag)."""
+    trainer = comp.trainer
+    n_dev = mesh.devices.size
+    size = len(idx)
+    target = padded_size(size, n_dev)
+    inputs = pad_batch(take((batch.keys, batch.hparams, batch.env_params), idx), size, target)
+    keys, hp, ep = shard_batch(inputs, mesh)
+    k = max(1, math.ceil(trainer.n_updates / chunks))
+    done, carry = 0, None
+    nan_flag = np.zeros(target, bool)
+    if resume and ckpt_path.exists():
+        like = jax.eval_shape(comp.init, keys, hp, ep)
+        carry_np, meta = load_checkpoint(ckpt_path, like)
+        if meta.get("fingerprint") != meta_base["fingerprint"]:
+            raise RunDirError(f"{ckpt_path}: checkpoint is from a different config; use a new --out")
+        done = int(meta["updates_done"])
+        nan_flag = np.asarray(meta.get("nan_flag", nan_flag.tolist()), bool)
+        carry = shard_batch(carry_np, mesh)
+    if carry is None:
+        carry = comp.init(keys, hp, ep)
+    progress.update(done * trainer.env_steps_per_update * size)
+    while done < trainer.n_updates:
+        n = min(k, trainer.n_updates - done)
+        t0 = time.perf_counter()
+        carry = comp.chunk(n)(carry, hp, ep)
+        jax.block_until_ready(carry)
+        done += n
+        nan_flag |= ~np.asarray(comp.finite(carry))
+        steps = n * trainer.env_steps_per_update * size
+        progress.update(steps)
+        progress.set_postfix_str(
+            f"{name} steps/s={steps / max(time.perf_counter() - t0, 1e-9):.3g} "
+            f"ret={_latest_mean_return(jax.device_get(comp.metrics(carry))):.4g} nan={int(nan_flag[:size].sum())}"
+        )
+        if checkpoint:
+            save_checkpoint(ckpt_path, carry, dict(meta_base, updates_done=done, nan_flag=nan_flag.tolist()))
+    metrics = jax.device_get(comp.metrics(carry))
+    return {k_: np.asarray(v)[:size] for k_, v in metrics.items()}, nan_flag[:size]
+
+
+def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_progress: bool = True,
+                   devices=None) -> dict:
+    """Run every variant of ``cfg`` into ``out_dir``; return the summary dict."""
+    from tqdm.auto import tqdm
+
+    out = Path(out_dir)
+    ckpt_dir = out / "checkpoints"
+    resolved = resolved_config(cfg)
+    fingerprint = _fingerprint(resolved)
+    if not resume and ckpt_dir.exists() and any(ckpt_dir.iterdir()):
+        raise RunDirError(f"{out}: holds checkpoints of an earlier run; pass --resume to continue it or use a new --out")
+    if resume and (out / "config.yaml").exists():
+        old = yaml.safe_load((out / "config.yaml").read_text())
+        if _fingerprint(old) != fingerprint:
+            raise RunDirError(f"{out}: --resume with a different config than the one this folder ran")
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
+    atomic_write_json(out / "run_info.json", run_info())
+    mesh = batch_mesh(devices)
+    t_start = time.perf_counter()
+    ep_tables, ev_tables, runs = [], [], []
+    seeds = np.arange(cfg.seed_offset, cfg.seed_offset + cfg.seeds)
+    points = grid_points(cfg.axes, cfg.mode)
+    for v in cfg.variants:
+        env, params = envs_mjx.make(v.env_name, **v.env_static)
+        params = params.replace(**v.env_params)
+        trainer = get_algorithm(v.algo).make_trainer(v.static, env)
+        comp = _Compiled(trainer)
+        batch = build_batch(points, seeds, v.hparams, params)
+        one = jax.eval_shape(trainer.init, batch.keys[0], take(batch.hparams, 0), take(batch.env_params, 0))
+        groups = memory.plan_groups(batch.size, memory.tree_bytes(one), mesh.devices.size,
+                                    memory.free_device_bytes(mesh.devices.flat[0]), cfg.run["max_batch_per_group"])
+        total = batch.size * trainer.n_updates * trainer.env_steps_per_update
+        parts = []
+        with tqdm(total=total, desc=v.name, unit="step", unit_scale=True, disable=not show_progress) as bar:
+            for gi, (start, stop) in enumerate(groups):
+                meta = {"fingerprint": fingerprint, "variant": v.name, "group": [start, stop]}
+                parts.append(_run_group(comp, v.name, batch, np.arange(start, stop), mesh,
+                                        ckpt_dir / f"{v.name}__g{gi}.npz", meta, cfg.run["chunks"],
+                                        cfg.run["checkpoint"], resume, bar))
+        metrics = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+        nan_flag = np.concatenate([p[1] for p in parts])
+        ep_tables.append(results.episode_table(v.name, v.env_name, batch.seeds, batch.point_index, points, metrics, nan_flag))
+        ev = results.eval_table(v.name, v.env_name, batch.seeds, batch.point_index, points, metrics)
+        if ev is not None:
+            ev_tables.append(ev)
+        extra_fn = getattr(get_algorithm(v.algo), "summary_extra", None)
+        extra = extra_fn(v.static, metrics) if extra_fn else {}
+        runs += results.summarize_variant(v.name, v.env_name, batch.point_index, points, metrics, nan_flag,
+                                          cfg.run["final_window"], extra)
+    results.write_parquet(out / "metrics.parquet", pa.concat_tables(ep_tables, promote_options="default"))
+    if ev_tables:
+        results.write_parquet(out / "eval.parquet", pa.concat_tables(ev_tables, promote_options="default"))
+    summary = {"experiment": cfg.experiment, "device": device_name(), "wall_s": round(time.perf_counter() - t_start, 3),
+               "runs": runs}
+    atomic_write_json(out / "summary.json", summary)
+    if cfg.run["plots"]:
+        from jaxrl_hrc.plots import plot_results
+
+        plot_results(out)
+    return summary

@@ -1,0 +1,33 @@
+"""Gymnasium adapter passes Gymnasium's own env checker and reproduces the JAX env."""
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import envs_mjx
+from envs_mjx.adapters import GymnasiumEnv
+
+
+@pytest.mark.parametrize("name", ["MountainCar2D", "MountainCar3D", "MountainCar4D"])
+def test_gymnasium_env_checker(name):
+    check_env(GymnasiumEnv(name), skip_render_check=True)
+
+
+def test_gymnasium_adapter_time_limit_and_determinism():
+    env = GymnasiumEnv("MountainCar2D")
+    obs_a, _ = env.reset(seed=7)
+    obs_b, _ = GymnasiumEnv("MountainCar2D").reset(seed=7)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    for t in range(200):
+        obs, r, term, trunc, _ = env.step(1)
+        assert r == -1.0 and not term
+    assert trunc and t == 199
+    assert env.observation_space.contains(obs)
+
+
+def test_every_registered_env_builds_an_adapter():
+    for name in envs_mjx.registered():
+        if name.startswith("BallTable"):
+            continue  # MJX model: checked in its own test file, slow to compile here
+        env = GymnasiumEnv(name)
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.shape == obs.shape
