@@ -106,12 +106,11 @@ def validate(section: str, values, schema: dict[str, Field]) -> dict:
     if values is None:
         values = {}
     if not isinstance(values, dict):
-        raise ConfigError(f"{section}: expected a mapping, got {type(values).__name__} {values!r}")
+        raise ConfigError(f"{section or 'config'}: expected a mapping, got {type(values).__name__} {values!r}")
     unknown = [k for k in values if k not in schema]
     if unknown:
-        raise ConfigError(
-            f"{section}.{unknown[0]}: unknown key; allowed: {', '.join(sorted(schema)) or '(none)'}"
-        )
+        where = f"{section}.{unknown[0]}" if section else str(unknown[0])
+        raise ConfigError(f"{where}: unknown key; allowed: {', '.join(sorted(schema)) or '(none)'}")
     out = {}
     for key, spec in schema.items():
         path = f"{section}.{key}" if section else key

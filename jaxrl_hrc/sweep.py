@@ -30,7 +30,6 @@ from jaxrl_hrc.config import ExperimentConfig
 from jaxrl_hrc.grid import build_batch, grid_points, take
 from jaxrl_hrc.run_info import device_name, run_info
 from jaxrl_hrc.sharding import batch_mesh, pad_batch, padded_size, shard_batch
-from jaxrl_hrc.trainer import run_updates
 
 
 class RunDirError(RuntimeError):
@@ -71,13 +70,25 @@ class _Compiled:
         self.trainer = trainer
         self.init = jax.jit(jax.vmap(trainer.init))
         self.metrics = jax.jit(jax.vmap(trainer.metrics))
-        self.finite = jax.jit(jax.vmap(_all_finite))
         self._chunks = {}
 
     def chunk(self, n: int):
+        """``(carry, bad, hparams, env_params) -> (carry, bad)`` over ``n`` updates, batched.
+
+        ``bad`` turns true for an element once its carry holds a NaN/Inf after any update.
+        """
         if n not in self._chunks:
-            fn = lambda c, h, p: run_updates(self.trainer, c, h, p, n)  # noqa: E731
-            self._chunks[n] = jax.jit(jax.vmap(fn), donate_argnums=0)
+            trainer = self.trainer
+
+            def fn(c, bad, h, p):
+                def body(state, _):
+                    c, bad = state
+                    c = trainer.update(c, h, p)
+                    return (c, bad | ~_all_finite(c)), None
+
+                return jax.lax.scan(body, (c, bad), None, length=n)[0]
+
+            self._chunks[n] = jax.jit(jax.vmap(fn), donate_argnums=(0, 1))
         return self._chunks[n]
 
 
@@ -114,10 +125,10 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
     while done < trainer.n_updates:
         n = min(k, trainer.n_updates - done)
         t0 = time.perf_counter()
-        carry = comp.chunk(n)(carry, hp, ep)
+        carry, bad = comp.chunk(n)(carry, shard_batch(jnp.asarray(nan_flag), mesh), hp, ep)
         jax.block_until_ready(carry)
         done += n
-        nan_flag |= ~np.asarray(comp.finite(carry))
+        nan_flag = np.asarray(bad)
         steps = n * trainer.env_steps_per_update * size
         progress.update(steps)
         progress.set_postfix_str(

@@ -1,0 +1,139 @@
+"""Sweep engine: grids, batch stacking, sharding equality, chunking, kill -9 + resume, NaN flags."""
+import dataclasses
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from jaxrl_hrc.config import parse_config
+from jaxrl_hrc.grid import grid_points
+from jaxrl_hrc.memory import MemoryError_, plan_groups
+from jaxrl_hrc.sweep import RunDirError, run_experiment
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _cfg(total=3000, per=300, seeds=3, axes=None, chunks=3, max_episodes=64, group=0):
+    return {
+        "experiment": "sweep_test",
+        "env": {"name": "MountainCar3D", "params": {"max_steps": 150}},
+        "variants": [{"name": "random", "algo": "random",
+                      "static": {"total_steps": total, "steps_per_update": per, "max_episodes": max_episodes}}],
+        "sweep": {"seeds": seeds, "axes": axes or {}},
+        "run": {"chunks": chunks, "plots": False, "max_batch_per_group": group},
+    }
+
+
+def _table(path):
+    return pq.read_table(path).to_pydict()
+
+
+def test_grid_points_cartesian_and_zip():
+    axes = {"hparams.a": [1, 2], "env.b": [3, 4, 5]}
+    pts = grid_points(axes, "cartesian")
+    assert len(pts) == 6 and pts[0] == {"hparams.a": 1, "env.b": 3} and pts[-1] == {"hparams.a": 2, "env.b": 5}
+    z = grid_points({"hparams.a": [1, 2], "env.b": [3, 4]}, "zip")
+    assert z == [{"hparams.a": 1, "env.b": 3}, {"hparams.a": 2, "env.b": 4}]
+    assert grid_points({}, "cartesian") == [{}]
+
+
+def test_results_folder_and_batch_equals_single_runs(tmp_path):
+    cfg = parse_config(_cfg(axes={"env.max_steps": [100, 150]}))
+    summary = run_experiment(cfg, tmp_path / "a", show_progress=False)
+    for name in ("config.yaml", "metrics.parquet", "summary.json", "run_info.json"):
+        assert (tmp_path / "a" / name).exists()
+    assert len(summary["runs"]) == 2 and {r["extra"]["env.max_steps"] for r in summary["runs"]} == {100.0, 150.0}
+    for r in summary["runs"]:
+        assert set(r) == {"variant", "env", "n_seeds", "final_return_mean", "final_return_sem", "auc_mean", "auc_sem", "extra"}
+    t = _table(tmp_path / "a" / "metrics.parquet")
+    assert set(t) >= {"variant", "env", "seed", "point", "env.max_steps", "episode", "return", "length"}
+    lengths = np.asarray(t["length"])[np.asarray(t["env.max_steps"]) == 100]
+    assert lengths.max() == 100  # the grid value reached the env
+    # one seed alone gives the same episodes as inside the batch (vmap consistency)
+    one = parse_config(dict(_cfg(seeds=1, axes={"env.max_steps": [150]}), sweep={"seeds": 1, "seed_offset": 2, "axes": {"env.max_steps": [150]}}))
+    run_experiment(one, tmp_path / "b", show_progress=False)
+    t1 = _table(tmp_path / "b" / "metrics.parquet")
+    sel = (np.asarray(t["seed"]) == 2) & (np.asarray(t["env.max_steps"]) == 150)
+    np.testing.assert_array_equal(np.asarray(t["return"])[sel], np.asarray(t1["return"]))
+
+
+def test_memory_groups_give_identical_results(tmp_path):
+    run_experiment(parse_config(_cfg(seeds=5)), tmp_path / "a", show_progress=False)
+    run_experiment(parse_config(_cfg(seeds=5, group=2)), tmp_path / "b", show_progress=False)
+    assert _table(tmp_path / "a" / "metrics.parquet") == _table(tmp_path / "b" / "metrics.parquet")
+    assert len(list((tmp_path / "b" / "checkpoints").glob("*.npz"))) == 3
+
+
+def test_plan_groups():
+    assert plan_groups(10, 100, 1, 10**9) == [(0, 10)]
+    assert plan_groups(10, 100, 2, 10**9, max_per_group=4) == [(0, 4), (4, 8), (8, 10)]
+    groups = plan_groups(100, 1000, 1, 3000 * 10 / 0.6)  # room for 10 elements
+    assert groups[0] == (0, 10) and len(groups) == 10
+    with pytest.raises(MemoryError_, match=r"one batch element needs about .* MiB .* the device has .* MiB free"):
+        plan_groups(4, 2**30, 1, 2**20)
+
+
+def test_nan_elements_are_flagged_not_fatal(tmp_path):
+    # 290-step updates: episodes (150 steps) do not end on update boundaries
+    cfg = parse_config(_cfg(total=2900, per=290, axes={"env.gravity": [0.0025, 0.003]}))
+    cfg = dataclasses.replace(cfg, axes={"env.gravity": [0.0025, math.nan]})
+    summary = run_experiment(cfg, tmp_path / "n", show_progress=False)
+    flagged = {r["extra"]["n_nan_flagged"] for r in summary["runs"]}
+    assert flagged == {0, 3}
+    t = _table(tmp_path / "n" / "metrics.parquet")
+    assert np.any(t["nan_flag"]) and not np.all(t["nan_flag"])
+
+
+def test_refuses_to_overwrite_and_resume_checks_config(tmp_path):
+    run_experiment(parse_config(_cfg()), tmp_path / "r", show_progress=False)
+    with pytest.raises(RunDirError, match="pass --resume"):
+        run_experiment(parse_config(_cfg()), tmp_path / "r", show_progress=False)
+    with pytest.raises(RunDirError, match="different config"):
+        run_experiment(parse_config(_cfg(seeds=4)), tmp_path / "r", resume=True, show_progress=False)
+
+
+def _run_cli(cfg_path, out, env=None, wait=True):
+    cmd = [sys.executable, "-m", "jaxrl_hrc.cli", "run", str(cfg_path), "--out", str(out), "--quiet"]
+    full_env = dict(os.environ, **(env or {}))
+    if wait:
+        return subprocess.run(cmd, capture_output=True, text=True, env=full_env, cwd=ROOT)
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=full_env, cwd=ROOT)
+
+
+def test_kill_9_then_resume_matches_uninterrupted(tmp_path):
+    cfg_path = tmp_path / "long.yaml"
+    cfg_path.write_text(yaml.safe_dump(_cfg(total=2_000_000, per=20_000, seeds=4, chunks=25, max_episodes=20000)))
+    proc = _run_cli(cfg_path, tmp_path / "killed", wait=False)
+    ckpt = tmp_path / "killed" / "checkpoints" / "random__g0.npz"
+    deadline = time.time() + 120
+    while not ckpt.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert proc.poll() is None, "run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "killed" / "summary.json").exists()
+    res = subprocess.run([sys.executable, "-m", "jaxrl_hrc.cli", "run", str(cfg_path), "--out", str(tmp_path / "killed"),
+                          "--quiet", "--resume"], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    res = _run_cli(cfg_path, tmp_path / "whole")
+    assert res.returncode == 0, res.stderr
+    assert _table(tmp_path / "killed" / "metrics.parquet") == _table(tmp_path / "whole" / "metrics.parquet")
+
+
+def test_four_host_devices_equal_one_device(tmp_path):
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(yaml.safe_dump(_cfg(seeds=3, axes={"env.force": [0.001, 0.0015]})))  # 6 elements: padded to 8
+    res4 = _run_cli(cfg_path, tmp_path / "d4", env={"XLA_FLAGS": "--xla_force_host_platform_device_count=4"})
+    res1 = _run_cli(cfg_path, tmp_path / "d1")
+    assert res4.returncode == 0 and res1.returncode == 0, res4.stderr + res1.stderr
+    info = yaml.safe_load((tmp_path / "d4" / "run_info.json").read_text())
+    assert len(info["devices"]) == 4
+    assert _table(tmp_path / "d4" / "metrics.parquet") == _table(tmp_path / "d1" / "metrics.parquet")
