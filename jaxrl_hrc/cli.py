@@ -21,8 +21,9 @@ def _cmd_run(args) -> int:
     from jaxrl_hrc.memory import MemoryError_
 
     path = Path(args.config)
-    if not path.exists() and (CONFIG_DIR / args.config).exists():
-        path = CONFIG_DIR / args.config  # embedded configs by name
+    embedded = CONFIG_DIR / f"{args.config}.yaml"
+    if not path.exists() and embedded.exists():
+        path = embedded  # an embedded config by name, e.g. ``jaxrl-hrc run demo``
     try:
         cfg = load_config(path, args.set)
     except ConfigError as err:
