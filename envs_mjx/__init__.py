@@ -9,4 +9,23 @@ register("MountainCar2D", lambda: MountainCar(1))
 register("MountainCar3D", lambda: MountainCar(2))
 register("MountainCar4D", lambda: MountainCar(3))
 
+from envs_mjx.swimmer import make_swimmer  # noqa: E402
+
+register("Swimmer", make_swimmer)
+register("Swimmer3", lambda **static: make_swimmer(3, **static))
+register("Swimmer6", lambda **static: make_swimmer(6, **static))
+
+from envs_mjx.point_mass import PointMass1D  # noqa: E402
+
+register("PointMass1D", PointMass1D)
+
+
+def _ball_table(**static):
+    from envs_mjx.ball_table import BallTable  # lazy: importing MJX is slow
+
+    return BallTable(**static)
+
+
+register("BallTable", _ball_table)
+
 __all__ = ["Environment", "make", "register", "registered", "AutoReset", "DiscreteTorques", "spaces"]

@@ -1,0 +1,230 @@
+r"""Coulom's n-link viscous swimmer (Coulom 2002, thesis App. B; seed 000 §4.2, §5.2).
+
+Model (all segments alike: length l, mass m, inertia J = m l²/12 about the midpoint G_i).
+Segment i has angle θ_i from the x axis, direction p_i = (cos θ_i, sin θ_i) and normal
+n_i = (−sin θ_i, cos θ_i). Joints A_0 … A_n with A_i = A_{i−1} + l p_i; A_0 and A_n are
+free ends. Water acts at G_i, normal to the segment only, plus a viscous torque:
+
+    F_i = −k l (Ġ_i·n_i) n_i,        M_i = −k θ̇_i l³/12.
+
+f_i is the force segment i+1 exerts on segment i at A_i (segment i+1 feels −f_i);
+free ends: f_0 = f_n = 0. Joint torque u_j acts +u_j on segment j+1, −u_j on segment j,
+so segment i feels τ_i = u_{i−1} − u_i (u_0 = u_n = 0). Newton and Euler (about G_i),
+with a × b = a_x b_y − a_y b_x:
+
+    m G̈_i = F_i + f_i − f_{i−1}                                                (N_i)
+    J θ̈_i = M_i + τ_i + (l/2) p_i × (f_i + f_{i−1})                            (E_i)
+
+Derivation of the (n+2)-unknown system. Summing (N_i) from 1 to i gives
+f_i = Σ_{k≤i} (m G̈_k − F_k); the free-end condition f_n = 0 is then
+
+    Σ_k (m G̈_k − F_k) = 0.                                                     (FE)
+
+Kinematics relative to G = mean G_i: G_i − A_0 = Σ_j B_ij p_j with B_ij = l·[j<i] + (l/2)·[j=i],
+so G_i − G = Σ_j C_ij p_j with C_ij = B_ij − (1/n) Σ_k B_kj (Σ_i C_ij = 0), and since
+ṗ_j = θ̇_j n_j, ṅ_j = −θ̇_j p_j:
+
+    Ġ_i = Ġ + Σ_j C_ij θ̇_j n_j,     G̈_i = G̈ + Σ_j C_ij (θ̈_j n_j − θ̇_j² p_j).
+
+(FE) then reads n m G̈ = Σ_k F_k (the C terms sum to zero). In (E_i),
+(l/2)(f_i + f_{i−1}) = Σ_k B_ik (m G̈_k − F_k); with p_i × n_j = cos(θ_i − θ_j),
+p_i × p_j = sin(θ_j − θ_i), p_i × F = n_i·F, D = B C and β_i = Σ_k B_ik = l(i − ½):
+
+    J θ̈_i + m β_i (sin θ_i Ẍ_G − cos θ_i Ÿ_G) − m Σ_j D_ij cos(θ_i − θ_j) θ̈_j
+        = M_i + τ_i − Σ_k B_ik n_i·F_k − m Σ_j D_ij sin(θ_j − θ_i) θ̇_j².
+
+Rows (FE_x, FE_y, E_1 … E_n) form the linear system for z = (Ẍ_G, Ÿ_G, θ̈_1 … θ̈_n),
+solved with ``jnp.linalg.solve`` (vmapped by the caller). Since B + Bᵀ = l·11ᵀ and
+1ᵀC = 0, −D = CᵀC, so the θ block is J·I + m (CᵀC ∘ cos(θ_i − θ_j)): the symmetric
+positive-definite mass matrix of the Lagrangian — the system is always solvable and
+Gaussian elimination needs no pivoting (``solver="gauss"``, unrolled, faster on GPUs).
+
+Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
+position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
+Euler steps with constant torque; angles are wrapped to [−π, π) after each control step
+(the dynamics are 2π-periodic in every θ_i). Reset: θ_i ~ U[−1, 1], all velocities 0,
+G at the origin. Reward: Δx of G over the step. Never terminated. Episode limit
+``max_steps`` (seed 000 gives none): 1000 control steps = 20 s of swimming, our choice.
+Observation: (θ_1, θ̇_1, …, θ_n, θ̇_n), 2n values (seed 000: "angular position and
+velocity"), or x itself with ``obs="full"``. Actions: n−1 joint torques clipped to
+|u| ≤ ``max_torque`` = 5, or with ``actions="discrete"`` the seed's {−3, 0, 3}^(n−1) via
+``envs_mjx.wrappers.DiscreteTorques`` (9 actions for 3 links, 243 for 6).
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from envs_mjx import spaces
+from envs_mjx.core import Environment
+from envs_mjx.wrappers import DiscreteTorques
+
+
+@struct.dataclass
+class SwimmerParams:
+    max_steps: int = 1000
+    dt: float = 0.02  # control step (s); split into n_substeps explicit Euler steps
+    mass: float = 1.0  # m, per segment
+    length: float = 1.0  # l, per segment
+    viscosity: float = 10.0  # k
+    max_torque: float = 5.0  # continuous actions are clipped to ±max_torque
+    init_angle: float = 1.0  # reset θ_i ~ U[-init_angle, init_angle]
+
+
+@struct.dataclass
+class SwimmerState:
+    pos: jax.Array  # [2] position of the centre of mass G
+    x: jax.Array  # [2n+2] (Ẋ_G, Ẏ_G, θ_1, θ̇_1, ..., θ_n, θ̇_n)
+    time: jax.Array  # int32 scalar
+
+
+def _unit_matrices(n: int):
+    """B/l and C/l of the module docstring (float64, static)."""
+    b = np.tril(np.ones((n, n)), -1) + 0.5 * np.eye(n)
+    c = b - b.mean(axis=0, keepdims=True)
+    return b, c
+
+
+def _gauss_solve(a, b):
+    """Unrolled Gaussian elimination without pivoting (valid here: see docstring)."""
+    n = a.shape[-1]
+    rows = [a[i] for i in range(n)]
+    rhs = [b[i] for i in range(n)]
+    for k in range(n):
+        inv = 1.0 / rows[k][k]
+        for i in range(k + 1, n):
+            f = rows[i][k] * inv
+            rows[i] = rows[i] - f * rows[k]
+            rhs[i] = rhs[i] - f * rhs[k]
+    z = [None] * n
+    for i in reversed(range(n)):
+        s = rhs[i]
+        for j in range(i + 1, n):
+            s = s - rows[i][j] * z[j]
+        z[i] = s / rows[i][i]
+    return jnp.stack(z)
+
+
+def dynamics(x, u, params, solver: str = "lu"):
+    """Time derivative ẋ of the internal state ``x`` [2n+2] under joint torques ``u`` [n-1].
+
+    ``ẋ = (Ẍ_G, Ÿ_G, θ̇_1, θ̈_1, …, θ̇_n, θ̈_n)``; n = (len(x) - 2) / 2 is static. Units: SI
+    with the params' m, l, k. ``solver``: "lu" (``jnp.linalg.solve``) or "gauss".
+    """
+    n = (x.shape[-1] - 2) // 2
+    dtype = x.dtype
+    u = jnp.asarray(u, dtype)
+    m, l, k = (jnp.asarray(v, dtype) for v in (params.mass, params.length, params.viscosity))
+    bu, cu = _unit_matrices(n)
+    bl, cl = jnp.asarray(bu, dtype) * l, jnp.asarray(cu, dtype) * l
+    dl = jnp.asarray(bu @ cu, dtype) * l * l
+    beta = jnp.asarray(bu.sum(axis=1), dtype) * l
+    vg, th, om = x[:2], x[2::2], x[3::2]
+    c, s = jnp.cos(th), jnp.sin(th)
+    normal = jnp.stack([-s, c], axis=-1)  # [n, 2]
+    # Contractions are written as broadcast-multiply-sum, not matmuls: with tiny
+    # matrices they fuse into one GPU kernel and avoid TF32 rounding of f32 dots.
+    # midpoint velocities, then normal drag at each midpoint
+    vmid = vg + jnp.sum((cl * om)[:, :, None] * normal[None], axis=1)
+    vn = jnp.sum(vmid * normal, axis=-1)
+    drag = -k * l * vn[:, None] * normal  # [n, 2]
+    torque_water = -k * om * l**3 / 12.0
+    zero = jnp.zeros((1,), dtype)
+    tau = jnp.concatenate([zero, u]) - jnp.concatenate([u, zero])
+    cos_d = c[:, None] * c[None, :] + s[:, None] * s[None, :]  # cos(θ_i − θ_j)
+    sin_d = c[:, None] * s[None, :] - s[:, None] * c[None, :]  # sin(θ_j − θ_i)
+    inertia = m * l * l / 12.0
+    a_th = inertia * jnp.eye(n, dtype=dtype) - m * dl * cos_d
+    a_g = m * beta[:, None] * jnp.stack([s, -c], axis=-1)
+    rhs_th = (
+        torque_water
+        + tau
+        - jnp.sum(bl * jnp.sum(normal[:, None, :] * drag[None, :, :], axis=-1), axis=1)  # Σ_k B_ik n_i·F_k
+        - m * jnp.sum(dl * sin_d * (om * om)[None, :], axis=1)
+    )
+    a_fe = jnp.concatenate([n * m * jnp.eye(2, dtype=dtype), jnp.zeros((2, n), dtype)], axis=1)
+    a = jnp.concatenate([a_fe, jnp.concatenate([a_g, a_th], axis=1)], axis=0)
+    rhs = jnp.concatenate([drag.sum(axis=0), rhs_th])
+    if solver == "lu":
+        z = jnp.linalg.solve(a, rhs)
+    elif solver == "gauss":
+        z = _gauss_solve(a, rhs)
+    else:
+        raise ValueError(f"solver must be 'lu' or 'gauss', got {solver!r}")
+    return jnp.concatenate([z[:2], jnp.stack([om, z[2:]], axis=-1).reshape(-1)])
+
+
+class Swimmer(Environment):
+    """Coulom's swimmer with ``n_links`` segments (static), continuous joint torques."""
+
+    def __init__(self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "lu"):
+        if int(n_links) != n_links or n_links < 2:
+            raise ValueError(f"n_links must be an integer >= 2, got {n_links!r}")
+        if obs not in ("angles", "full"):
+            raise ValueError(f"obs must be 'angles' or 'full', got {obs!r}")
+        if solver not in ("lu", "gauss"):
+            raise ValueError(f"solver must be 'lu' or 'gauss', got {solver!r}")
+        if int(n_substeps) < 1:
+            raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
+        self.n_links, self.obs, self.n_substeps, self.solver = int(n_links), obs, int(n_substeps), solver
+        self.name = f"Swimmer{self.n_links}"
+
+    def default_params(self) -> SwimmerParams:
+        return SwimmerParams()
+
+    def reset_env(self, key, params):
+        dtype = jnp.zeros(()).dtype
+        n = self.n_links
+        th = jax.random.uniform(key, (n,), dtype, -params.init_angle, params.init_angle)
+        x = jnp.zeros((2 * n + 2,), dtype).at[2::2].set(th)
+        state = SwimmerState(pos=jnp.zeros((2,), dtype), x=x, time=jnp.zeros((), jnp.int32))
+        return self._obs(state), state
+
+    def step_env(self, key, state, action, params):
+        dtype = state.x.dtype
+        u = jnp.clip(jnp.asarray(action, dtype), -params.max_torque, params.max_torque)
+        h = jnp.asarray(params.dt, dtype) / self.n_substeps
+
+        def substep(_, carry):
+            pos, x, dx = carry
+            # explicit Euler on (pos, x): both advance with the derivative at the old x.
+            # Δx is summed separately so that the reward keeps float32 precision far
+            # from the origin (pos[0] - old pos[0] would cancel digits).
+            return pos + h * x[:2], x + h * dynamics(x, u, params, self.solver), dx + h * x[0]
+
+        init = (state.pos, state.x, jnp.zeros((), dtype))
+        pos, x, reward = jax.lax.fori_loop(0, self.n_substeps, substep, init, unroll=True)
+        th = jnp.mod(x[2::2] + jnp.pi, 2 * jnp.pi) - jnp.pi
+        x = x.at[2::2].set(th)
+        state = state.replace(pos=pos, x=x)
+        return self._obs(state), state, reward, jnp.zeros((), bool), {}
+
+    def _obs(self, state):
+        return state.x if self.obs == "full" else state.x[2:]
+
+    def observation_space(self, params):
+        n = self.n_links
+        # angles are wrapped; velocities are unbounded (viscosity keeps them moderate)
+        ang = np.tile([np.pi, np.inf], n)
+        high = ang if self.obs == "angles" else np.concatenate([[np.inf, np.inf], ang])
+        return spaces.Box.of(-high, high)
+
+    def action_space(self, params):
+        t = float(params.max_torque)
+        return spaces.Box.of(np.full(self.n_links - 1, -t), np.full(self.n_links - 1, t))
+
+    def __repr__(self):
+        return f"Swimmer(n_links={self.n_links}, obs={self.obs!r}, n_substeps={self.n_substeps}, solver={self.solver!r})"
+
+
+def make_swimmer(n_links: int = 3, obs: str = "angles", actions: str = "continuous",
+                 n_substeps: int = 8, solver: str = "lu", levels=(-3.0, 0.0, 3.0)):
+    """Registry constructor: ``actions="discrete"`` wraps in ``DiscreteTorques(levels)``."""
+    env = Swimmer(n_links, obs=obs, n_substeps=n_substeps, solver=solver)
+    if actions == "continuous":
+        return env
+    if actions == "discrete":
+        return DiscreteTorques(env, levels)
+    raise ValueError(f"actions must be 'continuous' or 'discrete', got {actions!r}")
