@@ -6,6 +6,7 @@ import importlib
 _ALGORITHMS = {
     "random": "jaxrl_hrc.random_policy",
     "qlearning": "jaxrl_hrc.qlearning",
+    "ppo": "jaxrl_hrc.ppo",
 }
 
 

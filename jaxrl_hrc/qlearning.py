@@ -74,7 +74,7 @@ def q_values(weights, tiles):
 
 def td_update(weights, tiles, action, delta, step_size):
     """Add ``step_size * delta`` to the active tiles of ``action`` (seed 000 eq. 2)."""
-    return weights.at[tiles, action].add((step_size * delta).astype(weights.dtype))
+    return weights.at[tiles, action].add(jnp.asarray(step_size * delta, weights.dtype))
 
 
 def random_argmax(key, q):
@@ -264,6 +264,7 @@ def make_trainer(static: dict, env) -> Trainer:
             "n_episodes": carry.log.count,
             "eval_return": carry.eval_return,
             "eval_step": carry.eval_step,
+            "n_evals": carry.n_evals,
         }
 
     return Trainer(init=init, update=update, metrics=metrics, n_updates=n_updates,

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs_mjx.swimmer import Swimmer
+from jaxrl_hrc.bench import sweep_batches, write_json
 
 COULOM_CPP = {"3": 4e5, "6": 1.7e5}  # control steps/s, one CPU core (issue 5 item 6)
 
@@ -56,19 +57,6 @@ MJX_SWIMMER6 = """
   </actuator>
 </mujoco>
 """
-
-
-def _time_program(fn, key, repeats):
-    """(compile+first-call seconds, fastest of ``repeats`` later calls) for ``fn(key)``."""
-    t0 = time.perf_counter()
-    jax.block_until_ready(fn(key))
-    compile_s = time.perf_counter() - t0
-    best = np.inf
-    for i in range(repeats):  # the minimum filters out noise from other processes
-        t1 = time.perf_counter()
-        jax.block_until_ready(fn(jax.random.fold_in(key, i + 1)))
-        best = min(best, time.perf_counter() - t1)
-    return compile_s, best
 
 
 def coulom_program(n_links, solver, batch, steps):
@@ -119,31 +107,6 @@ def mjx_program(batch, steps, substeps=10):
     return jax.jit(run)
 
 
-def _write(path, doc):
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(doc, f, indent=1)
-    os.replace(tmp, path)
-
-
-def sweep(doc, out, impl, make, batches, steps, max_call_s, extra, repeats):
-    """Time ``make(batch, steps)`` for every batch, shrinking steps so a call stays short."""
-    per_env_step = None
-    for batch in batches:
-        n_steps = steps
-        if per_env_step is not None:  # linear extrapolation is an upper bound on accelerators
-            est = per_env_step * batch * steps
-            n_steps = int(min(steps, max(10, steps * max_call_s / max(est, 1e-9))))
-        compile_s, run_s = _time_program(make(batch, n_steps), jax.random.PRNGKey(batch), repeats)
-        per_env_step = run_s / (batch * n_steps)
-        row = dict(impl=impl, batch=batch, steps=n_steps, compile_s=round(compile_s, 3),
-                   run_s=round(run_s, 5), steps_per_s=batch * n_steps / run_s, **extra)
-        doc["results"].append(row)
-        print(f"{impl} {extra} batch={batch:6d} steps={n_steps:5d} "
-              f"{row['steps_per_s']:.3e} steps/s (compile {compile_s:.1f}s)", flush=True)
-        _write(out, doc)
-
-
 def main():
     on_cpu = jax.default_backend() == "cpu"
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -176,21 +139,21 @@ def main():
     }
     for n in (int(v) for v in args.links.split(",")):
         for solver in args.solvers.split(","):
-            sweep(doc, args.out, "jax_coulom", lambda b, s, n=n, solver=solver: coulom_program(n, solver, b, s),
+            sweep_batches(doc, args.out, "jax_coulom", lambda b, s, n=n, solver=solver: coulom_program(n, solver, b, s),
                   batches, args.steps, args.max_call_s, {"n_links": n, "solver": solver}, args.repeats)
     if args.mjx:
         import mujoco
 
         doc["mujoco"] = mujoco.__version__
         mb = [int(b) for b in (args.mjx_batches or args.batches).split(",")]
-        sweep(doc, args.out, "mjx_capsule", mjx_program, mb, args.mjx_steps, args.max_call_s,
+        sweep_batches(doc, args.out, "mjx_capsule", mjx_program, mb, args.mjx_steps, args.max_call_s,
               {"n_links": 6, "solver": "mjx"}, args.repeats)
     best = {}
     for r in doc["results"]:
         key = f"{r['impl']}_{r['n_links']}_{r['solver']}"
         best[key] = max(best.get(key, 0.0), r["steps_per_s"])
     doc["best_steps_per_s"] = best
-    _write(args.out, doc)
+    write_json(args.out, doc)
     print(json.dumps(best, indent=1))
 
 
