@@ -44,8 +44,11 @@ class GymnasiumEnv(gymnasium.Env):
         return np.asarray(obs, np.float32), float(reward), bool(term), bool(trunc), {}
 
 
-def BraxEnv(name: str, **static):  # noqa: N802 - a class-like factory, imports brax lazily
-    """A registered env as a ``brax.envs.Env`` (needs the ``bench`` extra: brax)."""
-    from envs_mjx.brax_adapter import BraxEnv as _BraxEnv
+def __getattr__(name):
+    # ``BraxEnv`` (a ``brax.envs.Env`` subclass) is built on first access so that importing
+    # envs_mjx never imports brax (the ``dev``/``bench`` extras install it).
+    if name == "BraxEnv":
+        from envs_mjx.brax_adapter import BraxEnv
 
-    return _BraxEnv(name, **static)
+        return BraxEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

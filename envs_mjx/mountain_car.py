@@ -81,14 +81,17 @@ class MountainCar(Environment):
     def reset_env(self, key, params):
         dtype = jnp.zeros(()).dtype
         k = self.n_axes
-        kg, kx, kv = jax.random.split(key, 3)
-        gym_x = jax.random.uniform(kg, (k,), dtype, -0.6, -0.4)
-        box_x = jax.random.uniform(kx, (k,), dtype, params.min_position, params.max_position)
-        box_v = jax.random.uniform(kv, (k,), dtype, -params.max_speed, params.max_speed)
+        # one uniform draw serves both start modes (RNG is the costly part of a reset,
+        # and auto-reset computes a reset on every step)
+        u = jax.random.uniform(key, (2, k), dtype)
         uniform = params.start_mode == 1
+        lo = jnp.where(uniform, params.min_position, -0.6)
+        hi = jnp.where(uniform, params.max_position, -0.4)
+        x = lo + (hi - lo) * u[0]
+        v = params.max_speed * (2 * u[1] - 1)
         state = MountainCarState(
-            position=jnp.where(uniform, box_x, gym_x),
-            velocity=jnp.where(uniform, box_v, jnp.zeros((k,), dtype)),
+            position=x,
+            velocity=jnp.where(uniform, v, jnp.zeros((k,), dtype)),
             time=jnp.zeros((), jnp.int32),
         )
         return self._obs(state), state

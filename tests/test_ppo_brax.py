@@ -10,7 +10,7 @@ import pytest
 
 import envs_mjx
 
-brax = pytest.importorskip("brax")
+import brax  # noqa: E402  (the dev extra installs brax)
 from brax.envs import training as brax_training  # noqa: E402
 
 from envs_mjx.brax_adapter import BraxEnv, patch_jax_for_brax  # noqa: E402

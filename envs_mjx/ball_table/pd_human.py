@@ -1,0 +1,40 @@
+"""The PD "human" collaborator (seed 003 §4.2.3, eqs. 4.1–4.4).
+
+e_x = x_goal − x_ball, e_y = y_goal − y_ball in the board frame; per axis
+u = K_p e + K_d ė with K_i = 0 and equal gains on both axes (K_p = P, K_d = D).
+u_x drives the height of the human's bar, u_y its roll. ė is the backward difference
+of e over one env step (what a sampled PD loop sees); it is 0 on the first step.
+
+The thesis does not give the scale from u to the arm's motion; we treat u as a pose
+*target* relative to the human's rest pose (stable with PD, unlike a velocity command,
+which would make the ball a triple integrator that no PD can stabilise):
+
+    z_target    = height_gain · u_x            (m; raising the human's side rolls the
+                                                ball toward the robot, +x)
+    roll_target = −roll_gain · u_y             (rad; the bar's +y end goes down, the
+                                                ball rolls toward +y)
+
+and the human moves toward the target under the same rate limits and workspace as the
+robot. ``height_gain``/``roll_gain`` are calibrated so that P = 1.0, D = 0.2 is a good
+collaborator and the thesis's P × D grid spans skilled to unskilled
+(docs/ball_table.md, scripts/ball_table_pd_baseline.py).
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+
+def pd_command(err, err_prev, kp, kd, dt):
+    """u = K_p e + K_d ė per axis; ``err``, ``err_prev`` [2] (m), ``dt`` (s) -> u [2]."""
+    return kp * err + kd * (err - err_prev) / dt
+
+
+def pd_target(u, height_gain, roll_gain):
+    """Target pose offset [6] (x, y, z, roll, pitch, yaw) of the human's grip for command u [2]."""
+    zero = jnp.zeros_like(u[0])
+    return jnp.stack([zero, zero, height_gain * u[0], -roll_gain * u[1], zero, zero])
+
+
+def pd_delta(grip, target, rate):
+    """This step's pose change [6] toward ``target``, each axis clipped to ±``rate`` [6]."""
+    return jnp.clip(target - grip, -rate, rate)

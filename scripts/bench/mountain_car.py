@@ -1,0 +1,80 @@
+"""Benchmark: MountainCar2D env steps/s vs gymnax's MountainCar-v0 (peer), random actions.
+
+Both run the same program shape: ``vmap`` over the batch inside one ``lax.scan`` over
+steps, random actions, auto-reset (ours: ``envs_mjx.AutoReset``; gymnax: its built-in
+``step`` auto-reset). Compile excluded; fastest of ``--repeats`` timed calls.
+
+  PYTHONPATH=. python3 scripts/bench/mountain_car.py --out mc.json
+"""
+from __future__ import annotations
+
+import argparse
+
+import jax
+import jax.numpy as jnp
+
+import envs_mjx
+from jaxrl_hrc.bench import device_kind, sweep_batches, write_json
+
+
+def ours_program(batch, steps):
+    env, params = envs_mjx.make("MountainCar2D")
+    env = envs_mjx.AutoReset(env)
+
+    def run(key):
+        k0, k1 = jax.random.split(key)
+        _, state = jax.vmap(env.reset, (0, None))(jax.random.split(k0, batch), params)
+
+        def body(s, k):
+            ka, ks = jax.random.split(k)
+            a = jax.random.randint(ka, (batch,), 0, 3)
+            _, s, r, *_ = jax.vmap(env.step, (0, 0, 0, None))(jax.random.split(ks, batch), s, a, params)
+            return s, r.sum()
+
+        s, r = jax.lax.scan(body, state, jax.random.split(k1, steps))
+        return r.sum() + s.position.sum()
+
+    return jax.jit(run)
+
+
+def gymnax_program(batch, steps):
+    import gymnax
+
+    env, params = gymnax.make("MountainCar-v0")
+
+    def run(key):
+        k0, k1 = jax.random.split(key)
+        _, state = jax.vmap(env.reset, (0, None))(jax.random.split(k0, batch), params)
+
+        def body(s, k):
+            ka, ks = jax.random.split(k)
+            a = jax.random.randint(ka, (batch,), 0, 3)
+            _, s, r, *_ = jax.vmap(env.step, (0, 0, 0, None))(jax.random.split(ks, batch), s, a, params)
+            return s, r.sum()
+
+        s, r = jax.lax.scan(body, state, jax.random.split(k1, steps))
+        return r.sum() + s.position.sum()
+
+    return jax.jit(run)
+
+
+def main():
+    on_cpu = jax.default_backend() == "cpu"
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--batches", default="1,64,1024" if on_cpu else "1,64,1024,8192,65536")
+    ap.add_argument("--steps", type=int, default=200 if on_cpu else 2000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-peer", action="store_true")
+    args = ap.parse_args()
+    batches = [int(b) for b in args.batches.split(",")]
+    doc = {"benchmark": "mountain_car_env", "device": device_kind(), "jax": jax.__version__,
+           "dtype": str(jnp.zeros(()).dtype), "results": []}
+    sweep_batches(doc, args.out, "envs_mjx", ours_program, batches, args.steps, 20.0, {}, args.repeats)
+    if not args.no_peer:
+        sweep_batches(doc, args.out, "gymnax", gymnax_program, batches, args.steps, 20.0, {}, args.repeats)
+    write_json(args.out, doc)
+
+
+if __name__ == "__main__":
+    main()
