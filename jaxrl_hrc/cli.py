@@ -17,6 +17,12 @@ def _fail(msg: str) -> int:
 
 
 def _cmd_run(args) -> int:
+    if args.num_processes > 1:
+        if not args.coordinator or args.process_id is None:
+            return _fail("--num-processes > 1 needs --coordinator HOST:PORT and --process-id")
+        from jaxrl_hrc.sharding import init_distributed
+
+        init_distributed(args.coordinator, args.num_processes, args.process_id)
     from jaxrl_hrc.config import load_config
     from jaxrl_hrc.memory import MemoryError_
 
@@ -35,8 +41,11 @@ def _cmd_run(args) -> int:
         summary = run_experiment(cfg, out, resume=args.resume, show_progress=not args.quiet)
     except (RunDirError, MemoryError_, ConfigError) as err:
         return _fail(str(err))
-    print(_summary_text(summary))
-    print(f"results: {out}")
+    import jax
+
+    if jax.process_index() == 0:
+        print(_summary_text(summary))
+        print(f"results: {out}")
     return 0
 
 
@@ -96,6 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", help="results folder (default runs/<experiment>)")
     r.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--coordinator", help="multi-host: HOST:PORT of process 0 (jax.distributed)")
+    r.add_argument("--num-processes", type=int, default=1, help="multi-host: number of processes")
+    r.add_argument("--process-id", type=int, help="multi-host: this process's index")
     r.set_defaults(fn=_cmd_run)
     sub.add_parser("list", help="list environments, algorithms and embedded configs").set_defaults(fn=_cmd_list)
     pl = sub.add_parser("plot", help="regenerate the plots of a results folder")

@@ -95,7 +95,8 @@ def per_seed_figures(metrics: dict, final_window: int) -> dict:
         ev = metrics["eval_return"].mean(-1)
         n = metrics.get("n_evals", np.full(ev.shape[0], ev.shape[1]))
         out["final"] = [ev[b, n[b] - 1] if n[b] > 0 else np.nan for b in range(ev.shape[0])]
-        out["initial_eval"] = [ev[b, 0] if n[b] > 0 else np.nan for b in range(ev.shape[0])]
+        if ev.shape[1] > 1:  # with a single (final) evaluation, "initial" stays the first episodes
+            out["initial_eval"] = [ev[b, 0] if n[b] > 0 else np.nan for b in range(ev.shape[0])]
     else:
         out["final"] = out["final_train"]
     return {k: np.asarray(v, np.float64) for k, v in out.items()}

@@ -1,4 +1,9 @@
-"""Lay the leading batch axis over all local devices (Mesh + NamedSharding)."""
+"""Lay the leading batch axis over all devices (Mesh + NamedSharding), on one host or many.
+
+With ``jax.distributed`` (several processes), the mesh spans every process's devices;
+each process builds the same full host batch (deterministic from the config) and hands
+over only its own shards, and results are gathered back to every process.
+"""
 from __future__ import annotations
 
 import jax
@@ -8,8 +13,8 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 
 def batch_mesh(devices=None) -> Mesh:
-    """A 1-D mesh named ``batch`` over ``devices`` (default: all local devices)."""
-    devices = devices if devices is not None else jax.local_devices()
+    """A 1-D mesh named ``batch`` over ``devices`` (default: all devices of all processes)."""
+    devices = devices if devices is not None else jax.devices()
     return Mesh(np.asarray(devices), ("batch",))
 
 
@@ -31,4 +36,37 @@ def pad_batch(tree, size: int, target: int):
 def shard_batch(tree, mesh: Mesh):
     """Place ``tree`` with its leading axis split over the mesh's ``batch`` axis."""
     sharding = NamedSharding(mesh, PartitionSpec("batch"))
-    return jax.device_put(tree, sharding)
+    if jax.process_count() == 1:
+        return jax.device_put(tree, sharding)
+
+    def put(x):
+        host = np.asarray(x)
+        return jax.make_array_from_callback(host.shape, sharding, lambda idx: host[idx])
+
+    return jax.tree_util.tree_map(put, tree)
+
+
+def gather(tree):
+    """Every leaf as a NumPy array holding the whole batch, on every process."""
+    if jax.process_count() == 1:
+        return jax.device_get(tree)
+    from jax.experimental import multihost_utils
+
+    return multihost_utils.process_allgather(tree, tiled=True)
+
+
+def is_writer() -> bool:
+    """Only process 0 writes results and checkpoints."""
+    return jax.process_index() == 0
+
+
+def init_distributed(coordinator: str, num_processes: int, process_id: int) -> None:
+    """Join a ``jax.distributed`` job (call before any other JAX work).
+
+    On CPU the cross-process collectives use gloo.
+    """
+    try:
+        jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    except (AttributeError, ValueError):
+        pass  # option absent in this jax: GPU/TPU jobs do not need it
+    jax.distributed.initialize(coordinator, num_processes=num_processes, process_id=process_id)

@@ -29,7 +29,7 @@ from jaxrl_hrc.checkpoint import load_checkpoint, save_checkpoint
 from jaxrl_hrc.config import ExperimentConfig
 from jaxrl_hrc.grid import build_batch, grid_points, take
 from jaxrl_hrc.run_info import device_name, run_info
-from jaxrl_hrc.sharding import batch_mesh, pad_batch, padded_size, shard_batch
+from jaxrl_hrc.sharding import batch_mesh, gather, is_writer, pad_batch, padded_size, shard_batch
 
 
 class RunDirError(RuntimeError):
@@ -70,6 +70,7 @@ class _Compiled:
         self.trainer = trainer
         self.init = jax.jit(jax.vmap(trainer.init))
         self.metrics = jax.jit(jax.vmap(trainer.metrics))
+        self.latest_return = jax.jit(_latest_return)
         self._chunks = {}
 
     def chunk(self, n: int):
@@ -92,11 +93,27 @@ class _Compiled:
         return self._chunks[n]
 
 
-def _latest_mean_return(metrics) -> float:
-    ret, n = np.asarray(metrics["episode_return"]), np.asarray(metrics["n_episodes"])
-    cap = ret.shape[1]
-    last = [ret[b, min(n[b], cap) - 1] for b in range(ret.shape[0]) if n[b] > 0]
-    return float(np.mean(last)) if last else float("nan")
+def _episode_log(carry):
+    """The carry's EpisodeLog (``carry.log`` or ``carry["log"]``), if it has one."""
+    if isinstance(carry, dict):
+        return carry.get("log")
+    return getattr(carry, "log", None)
+
+
+def _latest_return(carry):
+    """Mean over the batch of each element's latest finished-episode return (NaN if none).
+
+    Read from the carry's episode log, not from ``trainer.metrics`` (which may run
+    evaluation episodes), so the progress bar costs next to nothing.
+    """
+    log = _episode_log(carry)
+    if log is None:
+        return jnp.full((), jnp.nan)
+    cap = log.returns.shape[-1]
+    idx = jnp.clip(jnp.minimum(log.count, cap) - 1, 0, cap - 1)
+    last = jnp.take_along_axis(log.returns, idx[:, None], axis=1)[:, 0]
+    has = log.count > 0
+    return jnp.sum(jnp.where(has, last, 0.0)) / jnp.maximum(jnp.sum(has), 1)
 
 
 def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_base, chunks: int,
@@ -125,19 +142,21 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
     while done < trainer.n_updates:
         n = min(k, trainer.n_updates - done)
         t0 = time.perf_counter()
-        carry, bad = comp.chunk(n)(carry, shard_batch(jnp.asarray(nan_flag), mesh), hp, ep)
+        carry, bad = comp.chunk(n)(carry, shard_batch(nan_flag, mesh), hp, ep)
         jax.block_until_ready(carry)
         done += n
-        nan_flag = np.asarray(bad)
+        nan_flag = np.asarray(gather(bad))
         steps = n * trainer.env_steps_per_update * size
         progress.update(steps)
         progress.set_postfix_str(
             f"{name} steps/s={steps / max(time.perf_counter() - t0, 1e-9):.3g} "
-            f"ret={_latest_mean_return(jax.device_get(comp.metrics(carry))):.4g} nan={int(nan_flag[:size].sum())}"
+            f"ret={float(gather(comp.latest_return(carry))):.4g} nan={int(nan_flag[:size].sum())}"
         )
         if checkpoint:
-            save_checkpoint(ckpt_path, carry, dict(meta_base, updates_done=done, nan_flag=nan_flag.tolist()))
-    metrics = jax.device_get(comp.metrics(carry))
+            host_carry = gather(carry)  # every process joins the gather; process 0 writes
+            if is_writer():
+                save_checkpoint(ckpt_path, host_carry, dict(meta_base, updates_done=done, nan_flag=nan_flag.tolist()))
+    metrics = gather(comp.metrics(carry))
     return {k_: np.asarray(v)[:size] for k_, v in metrics.items()}, nan_flag[:size]
 
 
@@ -156,9 +175,11 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         old = yaml.safe_load((out / "config.yaml").read_text())
         if _fingerprint(old) != fingerprint:
             raise RunDirError(f"{out}: --resume with a different config than the one this folder ran")
+    writer = is_writer()
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
-    atomic_write_json(out / "run_info.json", run_info())
+    if writer:
+        atomic_write_text(out / "config.yaml", yaml.safe_dump(resolved, sort_keys=False))
+        atomic_write_json(out / "run_info.json", run_info())
     mesh = batch_mesh(devices)
     t_start = time.perf_counter()
     ep_tables, ev_tables, runs = [], [], []
@@ -172,10 +193,10 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         batch = build_batch(points, seeds, v.hparams, params)
         one = jax.eval_shape(trainer.init, batch.keys[0], take(batch.hparams, 0), take(batch.env_params, 0))
         groups = memory.plan_groups(batch.size, memory.tree_bytes(one), mesh.devices.size,
-                                    memory.free_device_bytes(mesh.devices.flat[0]), cfg.run["max_batch_per_group"])
+                                    memory.free_device_bytes(jax.local_devices()[0]), cfg.run["max_batch_per_group"])
         total = batch.size * trainer.n_updates * trainer.env_steps_per_update
         parts = []
-        with tqdm(total=total, desc=v.name, unit="step", unit_scale=True, disable=not show_progress) as bar:
+        with tqdm(total=total, desc=v.name, unit="step", unit_scale=True, disable=not (show_progress and writer)) as bar:
             for gi, (start, stop) in enumerate(groups):
                 meta = {"fingerprint": fingerprint, "variant": v.name, "group": [start, stop]}
                 parts.append(_run_group(comp, v.name, batch, np.arange(start, stop), mesh,
@@ -191,11 +212,13 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         extra = extra_fn(v.static, metrics) if extra_fn else {}
         runs += results.summarize_variant(v.name, v.env_name, batch.point_index, points, metrics, nan_flag,
                                           cfg.run["final_window"], extra)
+    summary = {"experiment": cfg.experiment, "device": device_name(), "wall_s": round(time.perf_counter() - t_start, 3),
+               "runs": runs}
+    if not writer:
+        return summary
     results.write_parquet(out / "metrics.parquet", pa.concat_tables(ep_tables, promote_options="default"))
     if ev_tables:
         results.write_parquet(out / "eval.parquet", pa.concat_tables(ev_tables, promote_options="default"))
-    summary = {"experiment": cfg.experiment, "device": device_name(), "wall_s": round(time.perf_counter() - t_start, 3),
-               "runs": runs}
     atomic_write_json(out / "summary.json", summary)
     if cfg.run["plots"]:
         from jaxrl_hrc.plots import plot_results

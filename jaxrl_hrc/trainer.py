@@ -10,6 +10,9 @@ An algorithm module exposes ``make_trainer(static, env) -> Trainer``:
   ``episode_length`` [E], ``episode_end_step`` [E], ``n_episodes`` [] (see EpisodeLog),
   optionally ``eval_return`` [n_evals, n_eval_episodes] and ``eval_step`` [n_evals].
 
+A carry that exposes its EpisodeLog as ``carry.log`` (or ``carry["log"]``) gets the latest
+mean return shown in the sweep's progress bar; ``metrics`` is only called at the end.
+
 ``make_train(static, env)`` then is ``train(key, hparams, env_params) -> (carry, metrics)``
 per DESIGN.md: ``init`` followed by ``lax.scan`` over ``n_updates`` updates.
 """

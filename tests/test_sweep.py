@@ -137,3 +137,29 @@ def test_four_host_devices_equal_one_device(tmp_path):
     info = yaml.safe_load((tmp_path / "d4" / "run_info.json").read_text())
     assert len(info["devices"]) == 4
     assert _table(tmp_path / "d4" / "metrics.parquet") == _table(tmp_path / "d1" / "metrics.parquet")
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def test_two_processes_jax_distributed_match_single_process(tmp_path):
+    """Two localhost processes (CPU collectives) run one sweep sharded across both."""
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(yaml.safe_dump(_cfg(seeds=3)))  # 3 elements over 2 devices: padded to 4
+    port = _free_port()
+    base = [sys.executable, "-m", "jaxrl_hrc.cli", "run", str(cfg_path), "--out", str(tmp_path / "mh"), "--quiet",
+            "--coordinator", f"localhost:{port}", "--num-processes", "2"]
+    procs = [subprocess.Popen(base + ["--process-id", str(i)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, cwd=ROOT) for i in range(2)]
+    outs = [p.communicate(timeout=240) for p in procs]
+    assert all(p.returncode == 0 for p in procs), outs
+    info = yaml.safe_load((tmp_path / "mh" / "run_info.json").read_text())
+    assert len(info["devices"]) == 2
+    res = _run_cli(cfg_path, tmp_path / "single")
+    assert res.returncode == 0, res.stderr
+    assert _table(tmp_path / "mh" / "metrics.parquet") == _table(tmp_path / "single" / "metrics.parquet")
