@@ -1,0 +1,147 @@
+"""One benchmark entry point (issue 10): run every workload, then write benchmarks.json.
+
+  PYTHONPATH=. python3 scripts/bench/run_all.py --raw OUT/raw            # run all (GPU)
+  PYTHONPATH=. python3 scripts/bench/run_all.py --raw docs/results/raw --collect-only
+
+Each workload runs as its own subprocess under a time limit (a crash or timeout in one
+keeps the others), writing raw JSON into ``--raw``; the collector turns raw files into
+the entries of ``docs/results/benchmarks.json`` (an entry keeps its old value when its
+raw file is absent) and prints the table last. Peers are measured in the same script
+run, on the same card, as ours.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+WORKLOADS = {  # raw file -> (command, seconds)
+    "bandwidth.json": (["scripts/bench/run_all.py", "--bandwidth-only"], 60),  # --raw added below
+    "mountain_car.json": (["scripts/bench/mountain_car.py"], 120),
+    "swimmer.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "gauss", "--mjx",
+                      "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 200),
+    "ball_table.json": (["scripts/bench/ball_table.py", "--batches", "1,64,512,2048,8192", "--steps", "200"], 150),
+    "qlearning.json": (["scripts/bench/qlearning.py"], 200),
+    "ppo_vs_brax.json": (["scripts/bench/ppo_vs_brax.py", "--total-steps", "1000000"], 400),
+}
+
+
+def measure_bandwidth(out: Path) -> None:
+    """Device memory bandwidth from a large device-to-device copy (read + write bytes / s)."""
+    import jax
+    import jax.numpy as jnp
+
+    from jaxrl_hrc.bench import device_kind, time_program, write_json
+
+    n = (2**30 if jax.default_backend() != "cpu" else 2**25) // 4
+    x = jnp.ones((n,), jnp.float32)
+    copy = jax.jit(lambda k: x + jax.random.uniform(k, (), jnp.float32) * 0)  # forces read + write
+    _, best = time_program(copy, jax.random.PRNGKey(0), repeats=5)
+    write_json(out, {"device": device_kind(), "bytes": 2 * n * 4, "seconds": best, "GBps": 2 * n * 4 / best / 1e9})
+
+
+def _best(rows, impl=None, key="steps_per_s", **match):
+    rows = [r for r in rows if (impl is None or r.get("impl") == impl)
+            and all(r.get(k) == v for k, v in match.items()) and r.get(key)]
+    return max(rows, key=lambda r: r[key]) if rows else None
+
+
+def collect(raw: Path, old: dict) -> list[dict]:
+    from jaxrl_hrc.bench import entry
+
+    entries = {e["name"]: e for e in old.get("entries", [])}
+    load = lambda name: json.loads((raw / name).read_text()) if (raw / name).exists() else None  # noqa: E731
+    bw = load("bandwidth.json")
+    mc = load("mountain_car.json")
+    if mc:
+        ours = _best(mc["results"], "envs_mjx")
+        peer = _best(mc["results"], "gymnax", batch=ours["batch"])
+        ratios = {r["batch"]: round(r["steps_per_s"] / p["steps_per_s"], 3) for r in mc["results"] if r["impl"] == "envs_mjx"
+                  for p in mc["results"] if p["impl"] == "gymnax" and p["batch"] == r["batch"]}
+        entries["mountain_car_env"] = dict(entry("mountain_car_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
+                                                 notes=f"MountainCar2D random actions, auto-reset; ours/gymnax by batch: {ratios}",
+                                                 peer="gymnax MountainCar-v0", peer_steps_per_s=peer and peer["steps_per_s"]),
+                                           device=mc["device"])
+    sw = load("swimmer.json")
+    if sw:
+        ours = _best(sw["results"], "jax_coulom", n_links=6)
+        peer = _best(sw["results"], "mjx_capsule")
+        entries["swimmer6_env"] = dict(entry("swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
+                                             notes=f"6-link Coulom swimmer control steps (0.02 s = 8 Euler substeps), solver {ours['solver']}; "
+                                                   f"peer: MJX 6-link capsule swimmer, 10 x 0.002 s per control step, batch {peer and peer['batch']}",
+                                             peer="MJX 6-link swimmer", peer_steps_per_s=peer and peer["steps_per_s"]),
+                                       device=sw["device"])
+    bt = load("ball_table.json")
+    if bt:
+        row = max(bt["rows"], key=lambda r: r["env_steps_per_s"])
+        entries["ball_table_env"] = dict(entry("ball_table_env", row["batch"], row["env_steps_per_s"],
+                                               row["compile_plus_first_run_s"], notes=f"random actions, physics {bt['physics']}"),
+                                         device=bt["device"])
+    ql = load("qlearning.json")
+    if ql:
+        row = _best(ql["results"], key="agent_steps_per_s")
+        frac = None
+        if bw and bw["device"] == ql["device"]:
+            frac = row["implied_GBps_sector"] / bw["GBps"]
+        entries["qlearning_mc3d"] = dict(entry(
+            "qlearning_mc3d", row["n_seeds"], row["agent_steps_per_s"], row["compile_s"],
+            notes=f"table_size={row['table_size']} ({'hashed' if row['hashed'] else 'dense'}), "
+                  f"{row['bytes_per_agent_step']} bytes/agent-step (logical, 32-B sectors); scaling in raw/qlearning.json",
+            bytes_per_agent_step=row["bytes_per_agent_step"], measured_bandwidth_GBps=bw and bw["GBps"],
+            fraction_of_bandwidth=frac), device=ql["device"])
+    pb = load("ppo_vs_brax.json")
+    if pb and "ours" in pb:
+        brax = pb.get("brax", {})
+        entries["ppo_ball_table"] = dict(entry(
+            "ppo_ball_table", pb.get("config", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
+            notes=f"equal env steps; ours eval {pb['ours'].get('eval_return_mean')}, brax eval {brax.get('eval_return_mean')}",
+            peer="brax ppo", peer_steps_per_s=brax.get("steps_per_s")), device=pb.get("device"))
+    return list(entries.values())
+
+
+def table(entries) -> str:
+    lines = [f"{'name':<18}{'device':<24}{'batch':>7}{'steps/s':>12}{'peer steps/s':>14}{'ratio':>7}"]
+    for e in entries:
+        peer = e.get("peer_steps_per_s")
+        ratio = f"{e['steps_per_s'] / peer:.2f}" if peer else "-"
+        lines.append(f"{e['name']:<18}{str(e['device'])[:23]:<24}{str(e['batch']):>7}{e['steps_per_s']:>12.3e}"
+                     f"{(f'{peer:.3e}' if peer else '-'):>14}{ratio:>7}")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--raw", required=True, help="folder of raw per-workload JSON")
+    ap.add_argument("--out", default=str(ROOT / "docs/results/benchmarks.json"))
+    ap.add_argument("--collect-only", action="store_true")
+    ap.add_argument("--bandwidth-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--only", nargs="*", help="workload raw names to run (default: all)")
+    args = ap.parse_args()
+    raw = Path(args.raw)
+    raw.mkdir(parents=True, exist_ok=True)
+    if args.bandwidth_only:  # the subprocess form: --out is the raw file
+        return measure_bandwidth(Path(args.out))
+    if not args.collect_only:
+        for name, (cmd, limit) in WORKLOADS.items():
+            if args.only and name not in args.only:
+                continue
+            t0 = time.time()
+            res = subprocess.run(["timeout", str(limit), sys.executable, *cmd, "--out", str(raw / name)] +
+                                 (["--raw", str(raw)] if name == "bandwidth.json" else []), cwd=ROOT)
+            print(f"[{name}] rc={res.returncode} {time.time() - t0:.0f}s", flush=True)
+    out = Path(args.out)
+    old = json.loads(out.read_text()) if out.exists() else {}
+    from jaxrl_hrc.atomic import atomic_write_json
+
+    entries = collect(raw, old)
+    atomic_write_json(out, {"entries": entries})
+    print(table(entries))
+
+
+if __name__ == "__main__":
+    main()
