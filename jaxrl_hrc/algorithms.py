@@ -6,7 +6,11 @@ import importlib
 _ALGORITHMS = {
     "random": "jaxrl_hrc.random_policy",
     "qlearning": "jaxrl_hrc.qlearning",
+    "drrl": "jaxrl_hrc.idrrl_drrl",
+    "idrrl": "jaxrl_hrc.idrrl",
     "ppo": "jaxrl_hrc.ppo",
+    "vqql": "jaxrl_hrc.vqql",
+    "evolution": "jaxrl_hrc.evolution",
 }
 
 

@@ -1,0 +1,34 @@
+experiment: generalisation_mountaincar3d
+description: >-
+  State-space generalisation compared on MountainCar3D (seed 002's study, issue 11 item 5):
+  Q-learning on the full state (seed 000 section 5.1 tiling, 16 tilings of 10^4 tiles), VQQL
+  (seed 002 Table 1, 64 GLA centroids on 50k random-policy states), CMAC-QL with one-dimensional
+  tilings (seed 002 section 7.3, 32 tilings per variable, 10 tiles across each variable's range)
+  and evolutionary RL (seed 002 Table 3, 100 MLPs, 5 episodes each per generation). TD methods
+  get 2M env steps (VQQL's exploration included); evolution runs 30 generations (at most
+  100 x 5 x 2000 steps each) so its curve against env steps extends past theirs. alpha 0.1,
+  gamma 0.99, epsilon 0.1 (seed 000 section 5); 20 runs. The lead adds drrl / idrrl variants.
+env: {name: MountainCar3D, params: {max_steps: 2000, goal_reward: 100.0, start_mode: 1}}
+variants:
+  - name: q
+    algo: qlearning
+    static: {total_steps: 2000000, steps_per_update: 50000, n_tilings: 16, tiles_per_dim: 10,
+             n_eval_episodes: 10, eval_max_steps: 2000, max_episodes: 16384}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+  - name: vqql
+    algo: vqql
+    static: {total_steps: 2000000, explore_steps: 50000, steps_per_update: 50000, n_centroids: 64,
+             n_eval_episodes: 10, eval_max_steps: 2000, max_episodes: 16384, diag_states: 5000}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+  - name: cmac_1d
+    algo: qlearning
+    static: {total_steps: 2000000, steps_per_update: 50000, one_dimensional: true, n_tilings: 32, tiles_per_dim: 10,
+             n_eval_episodes: 10, eval_max_steps: 2000, max_episodes: 16384}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+  - name: evolution
+    algo: evolution
+    static: {generations: 30, population: 100, n_elite: 10, hidden: 8, episodes: 5, max_episode_steps: 2000,
+             n_eval_episodes: 10}
+    hparams: {init_std: 1.0, sigma_soft: 0.05, sigma_strong: 0.5, p_strong: 0.1}
+sweep: {seeds: 20}
+run: {chunks: 8}
