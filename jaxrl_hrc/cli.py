@@ -23,7 +23,7 @@ def _cmd_run(args) -> int:
         from jaxrl_hrc.sharding import init_distributed
 
         init_distributed(args.coordinator, args.num_processes, args.process_id)
-    from jaxrl_hrc.config import load_config
+    from jaxrl_hrc.config import load_config, select_variants
     from jaxrl_hrc.memory import MemoryError_
 
     path = Path(args.config)
@@ -32,6 +32,8 @@ def _cmd_run(args) -> int:
         path = embedded  # an embedded config by name, e.g. ``jaxrl-hrc run demo``
     try:
         cfg = load_config(path, args.set)
+        if args.variant:
+            cfg = select_variants(cfg, args.variant)
     except ConfigError as err:
         return _fail(str(err))
     out = Path(args.out) if args.out else Path("runs") / cfg.experiment
@@ -104,6 +106,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a config value, e.g. sweep.seeds=4 or hparams.alpha=0.2")
     r.add_argument("--out", help="results folder (default runs/<experiment>)")
     r.add_argument("--resume", action="store_true", help="continue a killed run from its last checkpoint")
+    r.add_argument("--variant", action="append", default=[], metavar="NAME",
+                   help="run only this variant (repeatable); default: all")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--coordinator", help="multi-host: HOST:PORT of process 0 (jax.distributed)")
     r.add_argument("--num-processes", type=int, default=1, help="multi-host: number of processes")

@@ -184,6 +184,15 @@ def parse_config(raw) -> ExperimentConfig:
     )
 
 
+def select_variants(cfg: ExperimentConfig, names) -> ExperimentConfig:
+    """Keep only the variants named in ``names`` (in the config's order)."""
+    known = [v.name for v in cfg.variants]
+    for name in names:
+        if name not in known:
+            raise ConfigError(f"--variant {name!r}: no such variant; allowed: {', '.join(known)}")
+    return dataclasses.replace(cfg, variants=tuple(v for v in cfg.variants if v.name in names))
+
+
 def apply_overrides(raw: dict, overrides: list[str]) -> dict:
     """Apply ``--set key=value`` overrides (value parsed as YAML) to a raw config mapping.
 

@@ -173,3 +173,14 @@ def test_cli_run_list_summary_plot(tmp_path):
     assert res.returncode == 0 and "MountainCar3D" in res.stdout and "random" in res.stdout
     res = _cli("summary", str(tmp_path))
     assert res.returncode == 2 and "no summary.json" in res.stderr
+
+
+def test_select_variants():
+    from jaxrl_hrc.config import select_variants
+
+    raw = yaml.safe_load(yaml.safe_dump(GOOD))
+    raw["variants"].append(dict(raw["variants"][0], name="r2"))
+    cfg = parse_config(raw)
+    assert [v.name for v in select_variants(cfg, ["r2"]).variants] == ["r2"]
+    with pytest.raises(ConfigError, match="--variant 'zz': no such variant; allowed: r, r2"):
+        select_variants(cfg, ["zz"])
