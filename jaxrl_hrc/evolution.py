@@ -43,7 +43,7 @@ import numpy as np
 from flax import struct
 
 from envs_mjx.wrappers import AutoReset
-from jaxrl_hrc.schema import ConfigError, Field, validate
+from jaxrl_hrc.schema import ConfigError, Field, validate, traced_hparams
 from jaxrl_hrc.trainer import Trainer, train_from_trainer
 
 LAST_ACTION = ("one_hot", "scalar", "none")
@@ -187,12 +187,8 @@ def evolve(key, population, fitness, n_elite: int, hp):
 
 
 def resolve_hparams(hparams) -> dict:
-    hparams = dict(hparams or {})
-    unknown = set(hparams) - set(HPARAM_SCHEMA)
-    if unknown:
-        raise ConfigError(f"hparams.{sorted(unknown)[0]}: unknown key; allowed: {', '.join(HPARAM_SCHEMA)}")
-    dtype = jnp.zeros(()).dtype
-    return {k: jnp.asarray(hparams.get(k, f.default), dtype) for k, f in HPARAM_SCHEMA.items()}
+    """Fill defaults for missing keys; values may be traced (not range-checked here)."""
+    return traced_hparams(hparams, HPARAM_SCHEMA)
 
 
 def make_trainer(static: dict, env) -> Trainer:

@@ -38,7 +38,7 @@ from jaxrl_hrc import qlearning
 from jaxrl_hrc.demos import resolve_spec
 from jaxrl_hrc.episode_log import EpisodeLog, episode_log_init, episode_log_step
 from jaxrl_hrc.idrrl_stages import PROJECTION_SCHEMA, Stages, build_stages, check_box, state_size
-from jaxrl_hrc.schema import ConfigError, Field, validate
+from jaxrl_hrc.schema import ConfigError, Field, validate, traced_hparams
 from jaxrl_hrc.trainer import Trainer
 
 STATIC_SCHEMA = dict(qlearning.STATIC_SCHEMA, **PROJECTION_SCHEMA, **{
@@ -154,12 +154,8 @@ class IDRRLCarry:
 
 
 def resolve_hparams(hparams) -> dict:
-    hp = dict(hparams or {})
-    unknown = set(hp) - set(HPARAM_SCHEMA)
-    if unknown:
-        raise ConfigError(f"hparams.{sorted(unknown)[0]}: unknown key; allowed: {', '.join(HPARAM_SCHEMA)}")
-    dtype = jnp.zeros(()).dtype
-    return {k: jnp.asarray(hp.get(k, f.default), dtype) for k, f in HPARAM_SCHEMA.items()}
+    """Fill defaults for missing keys; values may be traced (not range-checked here)."""
+    return traced_hparams(hparams, HPARAM_SCHEMA)
 
 
 def default_dims(cfg: dict, n: int) -> list:

@@ -40,6 +40,17 @@ def _curves(cols, x_key, y_key, axis_keys, smooth: int):
     return out
 
 
+def _mean_eval_steps(cols, label):
+    """Mean ``eval_step`` per evaluation index of the (variant, point) group named ``label``."""
+    rows = [i for i in range(len(cols["variant"])) if _label(cols, [i], [c for c in cols if c.startswith(("hparams.", "env."))]) == label]
+    rows = np.asarray(rows)
+    idx, steps = cols["eval"][rows], cols["eval_step"][rows]
+    out = np.zeros(int(idx.max()) + 1)
+    for i in range(out.size):
+        out[i] = steps[idx == i].mean() if np.any(idx == i) else np.nan
+    return out
+
+
 def plot_results(run_dir, smooth: int = 1) -> list[Path]:
     """Write ``plots/learning_curve.png`` (and ``plots/eval_curve.png``) for ``run_dir``."""
     import matplotlib
@@ -66,12 +77,11 @@ def plot_results(run_dir, smooth: int = 1) -> list[Path]:
         curves = _curves(cols, x_key, y_key, axis_keys, smooth if x_key == "episode" and n_points > 20 else 1)
         fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
         for label, x, mean, sem in curves:
+            if x_key == "eval":  # against env steps, so algorithms with other update sizes line up
+                x = _mean_eval_steps(cols, label)[x]
             ax.plot(x, mean, label=label, lw=1.4)
             ax.fill_between(x, mean - sem, mean + sem, alpha=0.25)
-        if x_key == "eval" and "eval_step" in cols:
-            ax.set_xlabel("evaluation index (see eval.parquet for env steps)")
-        else:
-            ax.set_xlabel(xlabel)
+        ax.set_xlabel("env steps per learner" if x_key == "eval" else xlabel)
         ax.set_ylabel(ylabel + " (mean ± s.e. over seeds)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)

@@ -31,7 +31,7 @@ from flax import struct
 
 from envs_mjx.wrappers import AutoReset
 from jaxrl_hrc.episode_log import EpisodeLog, episode_log_init, episode_log_step
-from jaxrl_hrc.schema import ConfigError, Field, validate
+from jaxrl_hrc.schema import ConfigError, Field, validate, traced_hparams
 from jaxrl_hrc.tile_coding import TileCoder
 from jaxrl_hrc.trainer import Trainer, train_from_trainer
 
@@ -196,12 +196,7 @@ def make_tile_coder(cfg: dict, env) -> TileCoder:
 
 def resolve_hparams(hparams) -> dict:
     """Fill defaults for missing keys; values may be traced (not range-checked here)."""
-    hparams = dict(hparams or {})
-    unknown = set(hparams) - set(HPARAM_SCHEMA)
-    if unknown:
-        raise ConfigError(f"hparams.{sorted(unknown)[0]}: unknown key; allowed: {', '.join(HPARAM_SCHEMA)}")
-    dtype = jnp.zeros(()).dtype
-    return {k: jnp.asarray(hparams.get(k, f.default), dtype) for k, f in HPARAM_SCHEMA.items()}
+    return traced_hparams(hparams, HPARAM_SCHEMA)
 
 
 def make_trainer(static: dict, env) -> Trainer:

@@ -39,7 +39,7 @@ def episode_table(variant: str, env_name: str, seeds, point_index, points, metri
 
 def eval_table(variant: str, env_name: str, seeds, point_index, points, metrics: dict) -> pa.Table | None:
     """One row per (seed, grid point, evaluation): mean greedy return at ``eval_step``."""
-    if "eval_return" not in metrics:
+    if "eval_return" not in metrics or metrics["eval_return"].shape[-1] == 0:
         return None
     ev = metrics["eval_return"]  # [B, n_evals, n_episodes]
     n_done = metrics.get("n_evals", np.full(ev.shape[0], ev.shape[1]))
@@ -91,7 +91,7 @@ def per_seed_figures(metrics: dict, final_window: int) -> dict:
         out["auc"].append(r.mean() if r.size else np.nan)
         out["final_train"].append(r[-final_window:].mean() if r.size else np.nan)
         out["initial"].append(r[:final_window].mean() if r.size else np.nan)
-    if "eval_return" in metrics:
+    if "eval_return" in metrics and metrics["eval_return"].shape[-1] > 0:  # 0 eval episodes: no evaluation
         ev = metrics["eval_return"].mean(-1)
         n = metrics.get("n_evals", np.full(ev.shape[0], ev.shape[1]))
         out["final"] = [ev[b, n[b] - 1] if n[b] > 0 else np.nan for b in range(ev.shape[0])]

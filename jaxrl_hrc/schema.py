@@ -121,3 +121,19 @@ def validate(section: str, values, schema: dict[str, Field]) -> dict:
         else:
             out[key] = spec.default
     return out
+
+
+def traced_hparams(hparams, schema: dict[str, Field]) -> dict:
+    """``hparams`` as arrays of the default float dtype, defaults filled from ``schema``.
+
+    For use inside jitted code: values may be traced, so they are not range-checked here
+    (``validate`` did that when the config was loaded); unknown keys still fail.
+    """
+    import jax.numpy as jnp
+
+    hparams = dict(hparams or {})
+    unknown = set(hparams) - set(schema)
+    if unknown:
+        raise ConfigError(f"hparams.{sorted(unknown)[0]}: unknown key; allowed: {', '.join(schema)}")
+    dtype = jnp.zeros(()).dtype
+    return {k: jnp.asarray(hparams.get(k, f.default), dtype) for k, f in schema.items()}

@@ -8,7 +8,6 @@ tidy Parquet tables, ``summary.json`` and plots (see DESIGN.md, results format).
 """
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math

@@ -14,7 +14,6 @@ With ``--quick`` the collected files go to ``OUT/`` instead of ``docs/results``.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path

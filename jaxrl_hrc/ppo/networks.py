@@ -97,8 +97,15 @@ def init_networks(key, config: NetConfig) -> dict:
     """``{"policy": params, "value": params}`` for ``config``."""
     kp, kv = jax.random.split(key)
     dummy = jnp.zeros((config.obs_dim,), jnp.zeros(()).dtype)
-    return {"policy": PolicyNet(config).init(kp, dummy)["params"],
-            "value": ValueNet(config).init(kv, dummy)["params"]}
+    policy = PolicyNet(config).init(kp, dummy)["params"]
+    # Work around a jaxlib 0.10 CPU deadlock: under vmap, the orthogonal initialisers' QR
+    # custom calls of two independent network inits in one program never complete on a
+    # 2-core machine. A data dependency orders the value init after the policy init: the
+    # value key is fold_in(kv, 0), computed from the policy params (x * 0 is not folded
+    # away for floats, and fold_in's hash keeps XLA from simplifying the dependency out).
+    zero = (jax.tree_util.tree_reduce(lambda acc, x: acc + jnp.sum(x), policy, 0.0) * 0).astype(jnp.int32)
+    kv = jax.random.fold_in(kv, zero)
+    return {"policy": policy, "value": ValueNet(config).init(kv, dummy)["params"]}
 
 
 def policy_apply(config: NetConfig, params, obs):

@@ -19,11 +19,9 @@ import argparse
 import json
 import os
 import platform
-import time
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from envs_mjx.swimmer import Swimmer
 from jaxrl_hrc.bench import sweep_batches, write_json
