@@ -37,7 +37,8 @@ Rows (FE_x, FE_y, E_1 … E_n) form the linear system for z = (Ẍ_G, Ÿ_G, θ̈
 solved with ``jnp.linalg.solve`` (vmapped by the caller). Since B + Bᵀ = l·11ᵀ and
 1ᵀC = 0, −D = CᵀC, so the θ block is J·I + m (CᵀC ∘ cos(θ_i − θ_j)): the symmetric
 positive-definite mass matrix of the Lagrangian — the system is always solvable and
-Gaussian elimination needs no pivoting (``solver="gauss"``, unrolled, faster on GPUs).
+Gaussian elimination needs no pivoting (``solver="gauss"``, unrolled: the env default, 3.3x
+faster than LU at batch 65,536 on an H100, see docs/benchmarks.md).
 
 Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
@@ -159,7 +160,7 @@ def dynamics(x, u, params, solver: str = "lu"):
 class Swimmer(Environment):
     """Coulom's swimmer with ``n_links`` segments (static), continuous joint torques."""
 
-    def __init__(self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "lu"):
+    def __init__(self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "gauss"):
         if int(n_links) != n_links or n_links < 2:
             raise ValueError(f"n_links must be an integer >= 2, got {n_links!r}")
         if obs not in ("angles", "full"):
@@ -220,7 +221,7 @@ class Swimmer(Environment):
 
 
 def make_swimmer(n_links: int = 3, obs: str = "angles", actions: str = "continuous",
-                 n_substeps: int = 8, solver: str = "lu", levels=(-3.0, 0.0, 3.0)):
+                 n_substeps: int = 8, solver: str = "gauss", levels=(-3.0, 0.0, 3.0)):
     """Registry constructor: ``actions="discrete"`` wraps in ``DiscreteTorques(levels)``."""
     env = Swimmer(n_links, obs=obs, n_substeps=n_substeps, solver=solver)
     if actions == "continuous":
