@@ -16,11 +16,8 @@ def _axis_columns(points, point_index) -> dict:
     return {k: np.asarray([points[i].get(k, np.nan) for i in point_index], np.float64) for k in keys}
 
 
-def episode_table(variant: str, env_name: str, seeds, point_index, points, metrics: dict, nan_flag) -> pa.Table:
-    """One row per (seed, grid point, recorded training episode)."""
-    count = np.minimum(metrics["n_episodes"], metrics["episode_return"].shape[1])
-    rows = np.concatenate([np.full(c, b) for b, c in enumerate(count)]).astype(np.int64) if count.sum() else np.zeros(0, np.int64)
-    episode = np.concatenate([np.arange(c) for c in count]).astype(np.int64) if count.sum() else np.zeros(0, np.int64)
+def _id_columns(variant, env_name, seeds, point_index, points, rows) -> dict:
+    """The columns that identify a row: variant, env, seed, grid point and its axis values."""
     cols = {
         "variant": np.full(rows.shape, variant, object),
         "env": np.full(rows.shape, env_name, object),
@@ -29,6 +26,15 @@ def episode_table(variant: str, env_name: str, seeds, point_index, points, metri
     }
     for k, v in _axis_columns(points, point_index).items():
         cols[k] = v[rows]
+    return cols
+
+
+def episode_table(variant: str, env_name: str, seeds, point_index, points, metrics: dict, nan_flag) -> pa.Table:
+    """One row per (seed, grid point, recorded training episode)."""
+    count = np.minimum(metrics["n_episodes"], metrics["episode_return"].shape[1])
+    rows = np.concatenate([np.full(c, b) for b, c in enumerate(count)]).astype(np.int64) if count.sum() else np.zeros(0, np.int64)
+    episode = np.concatenate([np.arange(c) for c in count]).astype(np.int64) if count.sum() else np.zeros(0, np.int64)
+    cols = _id_columns(variant, env_name, seeds, point_index, points, rows)
     cols["episode"] = episode
     cols["return"] = metrics["episode_return"][rows, episode].astype(np.float64)
     cols["length"] = metrics["episode_length"][rows, episode].astype(np.int64)
@@ -46,14 +52,7 @@ def eval_table(variant: str, env_name: str, seeds, point_index, points, metrics:
     b_idx, e_idx = np.meshgrid(np.arange(ev.shape[0]), np.arange(ev.shape[1]), indexing="ij")
     keep = e_idx < np.asarray(n_done)[:, None]
     b_idx, e_idx = b_idx[keep], e_idx[keep]
-    cols = {
-        "variant": np.full(b_idx.shape, variant, object),
-        "env": np.full(b_idx.shape, env_name, object),
-        "seed": np.asarray(seeds)[b_idx],
-        "point": np.asarray(point_index)[b_idx],
-    }
-    for k, v in _axis_columns(points, point_index).items():
-        cols[k] = v[b_idx]
+    cols = _id_columns(variant, env_name, seeds, point_index, points, b_idx)
     cols["eval"] = e_idx.astype(np.int64)
     cols["eval_step"] = metrics["eval_step"][b_idx, e_idx].astype(np.int64)
     cols["eval_return"] = ev[b_idx, e_idx].mean(-1).astype(np.float64)

@@ -17,9 +17,8 @@ import envs_mjx
 from jaxrl_hrc.bench import device_kind, sweep_batches, write_json
 
 
-def ours_program(batch, steps):
-    env, params = envs_mjx.make("MountainCar2D")
-    env = envs_mjx.AutoReset(env)
+def random_rollout_program(env, params, batch, steps, n_actions=3):
+    """Jitted ``run(key)``: ``batch`` envs, ``steps`` random actions in one ``lax.scan``."""
 
     def run(key):
         k0, k1 = jax.random.split(key)
@@ -27,7 +26,7 @@ def ours_program(batch, steps):
 
         def body(s, k):
             ka, ks = jax.random.split(k)
-            a = jax.random.randint(ka, (batch,), 0, 3)
+            a = jax.random.randint(ka, (batch,), 0, n_actions)
             _, s, r, *_ = jax.vmap(env.step, (0, 0, 0, None))(jax.random.split(ks, batch), s, a, params)
             return s, r.sum()
 
@@ -35,27 +34,18 @@ def ours_program(batch, steps):
         return r.sum() + s.position.sum()
 
     return jax.jit(run)
+
+
+def ours_program(batch, steps):
+    env, params = envs_mjx.make("MountainCar2D")
+    return random_rollout_program(envs_mjx.AutoReset(env), params, batch, steps)
 
 
 def gymnax_program(batch, steps):
     import gymnax
 
-    env, params = gymnax.make("MountainCar-v0")
-
-    def run(key):
-        k0, k1 = jax.random.split(key)
-        _, state = jax.vmap(env.reset, (0, None))(jax.random.split(k0, batch), params)
-
-        def body(s, k):
-            ka, ks = jax.random.split(k)
-            a = jax.random.randint(ka, (batch,), 0, 3)
-            _, s, r, *_ = jax.vmap(env.step, (0, 0, 0, None))(jax.random.split(ks, batch), s, a, params)
-            return s, r.sum()
-
-        s, r = jax.lax.scan(body, state, jax.random.split(k1, steps))
-        return r.sum() + s.position.sum()
-
-    return jax.jit(run)
+    env, params = gymnax.make("MountainCar-v0")  # gymnax's step auto-resets
+    return random_rollout_program(env, params, batch, steps)
 
 
 def main():
