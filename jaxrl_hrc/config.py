@@ -9,7 +9,7 @@ Layout of a config file::
          env: {static: {...}, params: {...}}}   # optional per-variant env overrides
     sweep: {seeds: 8, seed_offset: 0, mode: cartesian,
             axes: {hparams.alpha: [0.05, 0.1], env.goal_reward: [0, 100]}}
-    run: {chunks: 3, checkpoint: true, plots: true, final_window: 10}
+    run: {chunks: 3, checkpoint: true, plots: true, tensorboard: false, final_window: 10}
 
 Every error is a ``ConfigError`` with one line naming the dotted key and what is allowed.
 """
@@ -51,6 +51,7 @@ RUN_SCHEMA = {
     "chunks": Field(int, 1, min=1, max=100_000),
     "checkpoint": Field(bool, True),
     "plots": Field(bool, True),
+    "tensorboard": Field(bool, False, doc="also write TensorBoard scalars (needs tensorboardX)"),
     "final_window": Field(int, 10, min=1),
     "max_batch_per_group": Field(int, 0, min=0, doc="0: decided by the memory preflight"),
 }

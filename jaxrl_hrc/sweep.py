@@ -223,4 +223,8 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         from jaxrl_hrc.plots import plot_results
 
         plot_results(out)
+    if cfg.run["tensorboard"]:
+        from jaxrl_hrc.tensorboard import export_tensorboard
+
+        export_tensorboard(out)
     return summary

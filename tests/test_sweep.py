@@ -163,3 +163,35 @@ def test_two_processes_jax_distributed_match_single_process(tmp_path):
     res = _run_cli(cfg_path, tmp_path / "single")
     assert res.returncode == 0, res.stderr
     assert _table(tmp_path / "mh" / "metrics.parquet") == _table(tmp_path / "single" / "metrics.parquet")
+
+
+def _read_events(folder):
+    """(tag, step, value) of every scalar in the TFRecord event files under ``folder``."""
+    import struct
+
+    from tensorboardX.proto import event_pb2
+
+    out = []
+    for path in Path(folder).glob("events.out.tfevents.*"):
+        data = path.read_bytes()
+        pos = 0
+        while pos < len(data):
+            (length,) = struct.unpack("<Q", data[pos:pos + 8])
+            record = data[pos + 12:pos + 12 + length]  # skip the length's crc
+            pos += 12 + length + 4  # and the record's crc
+            event = event_pb2.Event.FromString(record)
+            for v in event.summary.value:
+                out.append((v.tag, event.step, v.simple_value))
+    return out
+
+
+def test_tensorboard_scalars_match_the_tables(tmp_path):
+    raw = _cfg(seeds=2)
+    raw["run"]["tensorboard"] = True
+    run_experiment(parse_config(raw), tmp_path / "tb", show_progress=False)
+    scalars = _read_events(tmp_path / "tb" / "tensorboard")
+    t = _table(tmp_path / "tb" / "metrics.parquet")
+    ep, ret = np.asarray(t["episode"]), np.asarray(t["return"])
+    first = [s for s in scalars if s[0] == "train_return/random"]
+    assert len(first) == len(np.unique(ep))
+    assert first[0][2] == pytest.approx(ret[ep == 0].mean())
