@@ -1,4 +1,5 @@
 """Pure, jittable JAX/MJX environments with a gymnax-style explicit-params API."""
+from envs_mjx import _xla_workarounds  # noqa: F401  (must run before JAX's backend starts)
 from envs_mjx.core import Environment
 from envs_mjx.registry import make, register, registered
 from envs_mjx.wrappers import AutoReset, DiscreteTorques

@@ -1,0 +1,172 @@
+"""Seed 003's suite (issue 8): train every regime × DOF with PPO, evaluate on the P × D grid.
+
+Stages, each timed and printed:
+1. PD alone over the grid (§5.1 baseline), robot still.
+2. Per static group (one DOF/obs/mode; ``regimes.by_group``): one ``run_experiment``
+   sweep training all its regimes × seeds in one jit per chunk (regimes are zipped grid
+   points of the traced P/D/v ranges), into ``OUT/train/<group>/``.
+3. Per group: the final PPO carries (the sweep's last checkpoints) -> policies, all
+   evaluated in one jit at the grid cells plus the alone cell (P = D = 0).
+4. ``OUT/hrc.json`` (one run per regime × DOF, ``summary.regime_run``) and the figures
+   in ``OUT/plots/``.
+
+Resumable: a group whose training finished (``summary.json`` of the same config) is not
+trained again, a killed one continues from its last checkpoint chunk
+(``run_experiment(resume=True)``), and finished evaluations (``OUT/eval/*.npz``) are
+reused.
+"""
+from __future__ import annotations
+
+import io
+import json
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+import yaml
+
+import envs_mjx
+from jaxrl_hrc import ppo
+from jaxrl_hrc.atomic import atomic_write_bytes, atomic_write_json, atomic_write_text
+from jaxrl_hrc.checkpoint import load_checkpoint
+from jaxrl_hrc.grid import build_batch, grid_points, take
+from jaxrl_hrc.hrc import grid_eval
+from jaxrl_hrc.hrc.regimes import by_group, suite_regimes
+from jaxrl_hrc.hrc.suite_config import SuiteConfig, group_experiment
+from jaxrl_hrc.hrc.summary import regime_run, split_returns
+from jaxrl_hrc.run_info import device_name, run_info
+from jaxrl_hrc.sweep import resolved_config, run_experiment
+
+
+def _say(msg: str) -> None:
+    print(f"[hrc] {msg}", flush=True)
+
+
+def _make_env(exp):
+    v = exp.variants[0]
+    env, params = envs_mjx.make(v.env_name, **v.env_static)
+    return env, params.replace(**v.env_params), v
+
+
+def training_finished(exp, train_dir: Path) -> bool:
+    """True when ``train_dir`` holds the finished sweep of exactly ``exp``."""
+    cfg_path, summary = train_dir / "config.yaml", train_dir / "summary.json"
+    if not (cfg_path.exists() and summary.exists()):
+        return False
+    # compare through a YAML round trip, the way run_experiment wrote it
+    want = yaml.safe_load(yaml.safe_dump(resolved_config(exp), sort_keys=False))
+    return yaml.safe_load(cfg_path.read_text()) == want
+
+
+def final_policies(exp, train_dir: Path):
+    """The trained ``PolicyParams`` of a finished sweep, batched [B] in batch order.
+
+    Read from the sweep's checkpoints (each memory group's whole carry after its last
+    chunk); a group's file may be padded to the device count, so its size is read from
+    the file and the padding dropped.
+    """
+    env, params, v = _make_env(exp)
+    trainer = ppo.make_trainer(v.static, env)
+    batch = build_batch(grid_points(exp.axes, exp.mode), np.arange(exp.seed_offset, exp.seed_offset + exp.seeds),
+                        v.hparams, params)
+    one = jax.eval_shape(trainer.init, batch.keys[0], take(batch.hparams, 0), take(batch.env_params, 0))
+    parts = []
+    for path in (train_dir / "checkpoints").glob(f"{v.name}__g*.npz"):
+        with np.load(path) as z:  # leaf_0's leading axis is the (padded) group size
+            n = int(z["leaf_0"].shape[0])
+        like = jax.tree_util.tree_map(lambda s: jax.ShapeDtypeStruct((n,) + s.shape, s.dtype), one)
+        carry, meta = load_checkpoint(path, like)
+        if int(meta["updates_done"]) != trainer.n_updates:
+            raise RuntimeError(f"{path}: training unfinished ({meta['updates_done']}/{trainer.n_updates} updates)")
+        start, stop = meta["group"]
+        parts.append((start, jax.tree_util.tree_map(lambda x: x[: stop - start], carry)))
+    parts.sort(key=lambda p: p[0])
+    if sum(jax.tree_util.tree_leaves(p[1])[0].shape[0] for p in parts) != batch.size:
+        raise RuntimeError(f"{train_dir}: checkpoints do not cover the batch of {batch.size}")
+    carry = jax.tree_util.tree_map(lambda *xs: np.concatenate(xs), *[p[1] for p in parts])
+    return ppo.policy_from_carry(carry, ppo.net_config(v.static, env)), env, params
+
+
+def _save_npz(path: Path, **arrays) -> None:
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _cells(cfg: SuiteConfig):
+    p_values, d_values = grid_eval.grid_values(cfg.eval["n_p"], cfg.eval["n_d"])
+    return p_values, d_values, grid_eval.grid_cells(p_values, d_values, [grid_eval.ALONE])
+
+
+def _pd_alone(cfg: SuiteConfig, out: Path):
+    path = out / "eval" / "pd_alone.npz"
+    p_values, d_values, cells = _cells(cfg)
+    if not path.exists():
+        env, params = envs_mjx.make("BallTable", dof=2, collaborator="pd")
+        e = cfg.eval
+        ret = grid_eval.pd_alone(env, params, cells[:-1], e["v"], e["trials"], e["seed"])
+        _save_npz(path, returns=ret.reshape(e["n_p"], e["n_d"], e["trials"]), P=p_values, D=d_values)
+    with np.load(path) as z:
+        return z["returns"]
+
+
+def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path):
+    if not path.exists():
+        policies, env, params = final_policies(exp, train_dir)
+        e = cfg.eval
+        ret = grid_eval.evaluate_cells(env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"])
+        _save_npz(path, returns=ret)
+    with np.load(path) as z:
+        return z["returns"]
+
+
+def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
+    """Run (or resume) the whole suite into ``out_dir``; return the hrc.json dict."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "suite_config.yaml", yaml.safe_dump(cfg.resolved(), sort_keys=False))
+    atomic_write_json(out / "run_info.json", run_info())
+    t_start = time.perf_counter()
+    stages = {}
+
+    def stage(name, fn):
+        t0 = time.perf_counter()
+        result = fn()
+        stages[name] = round(time.perf_counter() - t0, 2)
+        _say(f"{name}: {stages[name]:.1f} s")
+        return result
+
+    pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out))
+    pd_grid = pd_returns.mean(-1)
+    p_values, d_values, _ = _cells(cfg)
+    groups = by_group(suite_regimes(cfg.regimes, cfg.dofs))
+    runs, curves = [], {}
+    for group, regimes in groups.items():
+        exp = group_experiment(cfg, group, regimes)
+        train_dir = out / "train" / group
+        if training_finished(exp, train_dir):
+            _say(f"train_{group}: finished earlier, skipped")
+        else:
+            stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
+        train_summary = json.loads((train_dir / "summary.json").read_text())
+        returns = stage(f"eval_{group}", lambda: _evaluate_group(cfg, exp, train_dir, out / "eval" / f"{group}.npz"))
+        split = split_returns(returns, len(regimes), cfg.seeds, cfg.eval["n_p"], cfg.eval["n_d"])
+        for i, (r, (grid, alone)) in enumerate(zip(regimes, split)):
+            runs.append(regime_run(r, grid, alone, pd_grid, p_values, d_values, train_summary["runs"][i]))
+            curves[(r.name, r.dof)] = (train_dir / "metrics.parquet", i)
+    summary = {
+        "experiment": cfg.experiment, "device": device_name(), "wall_s": None, "runs": runs,
+        "pd_alone": {"P": np.round(p_values, 4).tolist(), "D": np.round(d_values, 4).tolist(),
+                     "grid_return_mean": np.round(pd_grid, 3).tolist(), "trials_per_cell": cfg.eval["trials"],
+                     "v_rad_per_s": cfg.eval["v"]},
+        "stages_s": stages, "config": cfg.resolved(),
+    }
+    if cfg.run["plots"]:
+        from jaxrl_hrc.hrc import plots
+
+        stage("plots", lambda: plots.plot_suite(out / "plots", summary, pd_returns, curves))
+    summary["wall_s"] = round(time.perf_counter() - t_start, 2)
+    atomic_write_json(out / "hrc.json", summary)
+    _say(f"wrote {out / 'hrc.json'} ({len(runs)} runs) in {summary['wall_s']:.1f} s")
+    return summary

@@ -1,0 +1,36 @@
+"""Seed 003's whole suite in one command (issue 8): train, evaluate on the P × D grid, plot.
+
+    PYTHONPATH=. python3 scripts/hrc_suite.py --config configs/hrc_suite.yaml --out DIR
+    PYTHONPATH=. python3 scripts/hrc_suite.py --config configs/quick/hrc_suite.yaml --out /tmp/hrc
+
+Writes DIR/hrc.json (DESIGN.md summary format, one run per regime × DOF), DIR/plots/*.png,
+DIR/train/<group>/ (sweep results folders) and DIR/eval/*.npz; prints per-stage wall
+times. Rerunning with the same DIR resumes: finished stages are skipped.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from jaxrl_hrc.hrc.suite import run_suite
+from jaxrl_hrc.hrc.suite_config import load_suite
+from jaxrl_hrc.schema import ConfigError
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", required=True, help="suite YAML (configs/hrc_suite.yaml)")
+    ap.add_argument("--out", required=True, help="output folder (reused to resume)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    args = ap.parse_args(argv)
+    try:
+        cfg = load_suite(args.config)
+    except ConfigError as err:
+        print(f"hrc_suite: error: {err}", file=sys.stderr)
+        return 2
+    run_suite(cfg, args.out, show_progress=not args.quiet)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
