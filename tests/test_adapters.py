@@ -7,9 +7,11 @@ import envs_mjx
 from envs_mjx.adapters import GymnasiumEnv
 
 
-@pytest.mark.parametrize("name", ["MountainCar2D", "MountainCar3D", "MountainCar4D"])
-def test_gymnasium_env_checker(name):
-    check_env(GymnasiumEnv(name), skip_render_check=True)
+@pytest.mark.parametrize("name,static", [("MountainCar2D", {}), ("MountainCar3D", {}), ("MountainCar4D", {}),
+                                         ("Swimmer3", {}), ("Swimmer3", {"actions": "discrete"}),
+                                         ("PointMass1D", {}), ("BallTable", {"dof": 2})])
+def test_gymnasium_env_checker(name, static):
+    check_env(GymnasiumEnv(name, **static), skip_render_check=True)
 
 
 def test_gymnasium_adapter_time_limit_and_determinism():
@@ -26,8 +28,8 @@ def test_gymnasium_adapter_time_limit_and_determinism():
 
 def test_every_registered_env_builds_an_adapter():
     for name in envs_mjx.registered():
-        if name.startswith("BallTable"):
-            continue  # MJX model: checked in its own test file, slow to compile here
+        if name == "BallTable":
+            continue  # the MJX env is checked with check_env above (one compile is enough)
         env = GymnasiumEnv(name)
         obs, _ = env.reset(seed=0)
         assert env.observation_space.shape == obs.shape
