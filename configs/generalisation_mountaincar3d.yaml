@@ -7,7 +7,9 @@ description: >-
   and evolutionary RL (seed 002 Table 3, 100 MLPs, 5 episodes each per generation). TD methods
   get 2M env steps (VQQL's exploration included); evolution runs 30 generations (at most
   100 x 5 x 2000 steps each) so its curve against env steps extends past theirs. alpha 0.1,
-  gamma 0.99, epsilon 0.1 (seed 000 section 5); 20 runs. The lead adds drrl / idrrl variants.
+  gamma 0.99, epsilon 0.1 (seed 000 section 5); 20 runs. DRRL (d = 2) and IDRRL (seed 000
+  sections 3.1-3.2, transfer rule as idrrl_mountain_car3d) use PCA from 10k random-policy states,
+  the demonstrations IDRRL did best with in docs/results/idrrl_mountain_car.md.
 env: {name: MountainCar3D, params: {max_steps: 2000, goal_reward: 100.0, start_mode: 1}}
 variants:
   - name: q
@@ -30,5 +32,18 @@ variants:
     static: {generations: 30, population: 100, n_elite: 10, hidden: 8, episodes: 5, max_episode_steps: 2000,
              n_eval_episodes: 10}
     hparams: {init_std: 1.0, sigma_soft: 0.05, sigma_strong: 0.5, p_strong: 0.1}
+  - name: drrl
+    algo: drrl
+    static: {total_steps: 2000000, steps_per_update: 50000, n_tilings: 16, tiles_per_dim: 10, dim: 2,
+             demos: {kind: random, n_states: 10000, seed: 0},
+             n_eval_episodes: 10, eval_max_steps: 2000, max_episodes: 16384}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+  - name: idrrl
+    algo: idrrl
+    static: {total_steps: 2000000, steps_per_update: 50000, n_tilings: 16, tiles_per_dim: 10,
+             demos: {kind: random, n_states: 10000, seed: 0}, unchanged_threshold: 0.95, patience: 1,
+             min_stage_episodes: 10, max_stage_episodes: 250,
+             n_eval_episodes: 10, eval_max_steps: 2000, max_episodes: 16384}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
 sweep: {seeds: 20}
 run: {chunks: 8}

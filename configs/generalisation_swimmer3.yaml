@@ -8,7 +8,8 @@ description: >-
   its range) and evolutionary RL (100 MLPs, 5 episodes each per generation, 20 generations).
   Tile and scaling box as in idrrl_swimmer3: angles in [-pi, pi], angular velocities in [-4, 4]
   rad/s (the tile coder clips beyond). TD methods get 2M env steps (VQQL's exploration included);
-  alpha 0.1, gamma 0.99, epsilon 0.1; 20 runs. The lead adds drrl / idrrl variants.
+  alpha 0.1, gamma 0.99, epsilon 0.1; 20 runs. DRRL (d = 3 of 6) and IDRRL (transfer rule as
+  idrrl_swimmer3) use PCA from 10k random-policy states (cheap; on MC3D they did best).
 env: {name: Swimmer3, static: {actions: discrete}, params: {max_steps: 1000}}
 variants:
   - name: q
@@ -34,5 +35,20 @@ variants:
              low: [-3.1416, -4.0, -3.1416, -4.0, -3.1416, -4.0], high: [3.1416, 4.0, 3.1416, 4.0, 3.1416, 4.0],
              n_eval_episodes: 4}
     hparams: {init_std: 1.0, sigma_soft: 0.05, sigma_strong: 0.5, p_strong: 0.1}
+  - name: drrl
+    algo: drrl
+    static: {total_steps: 2000000, steps_per_update: 50000, n_tilings: 32, tiles_per_dim: 10, table_size: 65536, dim: 3,
+             demos: {kind: random, n_states: 10000, seed: 0},
+             low: [-3.1416, -4.0, -3.1416, -4.0, -3.1416, -4.0], high: [3.1416, 4.0, 3.1416, 4.0, 3.1416, 4.0],
+             n_eval_episodes: 4, eval_max_steps: 1000, max_episodes: 4096}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+  - name: idrrl
+    algo: idrrl
+    static: {total_steps: 2000000, steps_per_update: 50000, n_tilings: 32, tiles_per_dim: 10, table_size: 65536,
+             demos: {kind: random, n_states: 10000, seed: 0}, unchanged_threshold: 0.95, patience: 1,
+             min_stage_episodes: 10, max_stage_episodes: 100,
+             low: [-3.1416, -4.0, -3.1416, -4.0, -3.1416, -4.0], high: [3.1416, 4.0, 3.1416, 4.0, 3.1416, 4.0],
+             n_eval_episodes: 4, eval_max_steps: 1000, max_episodes: 4096}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
 sweep: {seeds: 20}
 run: {chunks: 5}

@@ -25,5 +25,19 @@ variants:
              low: [-3.1416, -4.0, -3.1416, -4.0, -3.1416, -4.0], high: [3.1416, 4.0, 3.1416, 4.0, 3.1416, 4.0],
              n_eval_episodes: 2}
     hparams: {init_std: 1.0, sigma_soft: 0.05, sigma_strong: 0.5, p_strong: 0.1}
+  - name: drrl
+    algo: drrl
+    static: {total_steps: 40000, steps_per_update: 10000, n_tilings: 32, tiles_per_dim: 10, table_size: 65536, dim: 3,
+             demos: {kind: random, n_states: 2000, seed: 0},
+             low: [-3.1416, -4.0, -3.1416, -4.0, -3.1416, -4.0], high: [3.1416, 4.0, 3.1416, 4.0, 3.1416, 4.0],
+             n_eval_episodes: 2, eval_max_steps: 200, max_episodes: 256}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+  - name: idrrl
+    algo: idrrl
+    static: {total_steps: 40000, steps_per_update: 10000, n_tilings: 32, tiles_per_dim: 10, table_size: 65536,
+             demos: {kind: random, n_states: 2000, seed: 0}, min_stage_episodes: 2, max_stage_episodes: 5,
+             low: [-3.1416, -4.0, -3.1416, -4.0, -3.1416, -4.0], high: [3.1416, 4.0, 3.1416, 4.0, 3.1416, 4.0],
+             n_eval_episodes: 2, eval_max_steps: 200, max_episodes: 256}
+    hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
 sweep: {seeds: 4}
 run: {chunks: 2}

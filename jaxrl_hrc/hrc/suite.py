@@ -126,7 +126,8 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "suite_config.yaml", yaml.safe_dump(cfg.resolved(), sort_keys=False))
-    atomic_write_json(out / "run_info.json", run_info())
+    if not (out / "run_info.json").exists():  # a resume elsewhere (say, plotting on a CPU) keeps the first
+        atomic_write_json(out / "run_info.json", run_info())
     t_start = time.perf_counter()
     stages = {}
 
@@ -141,7 +142,7 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
     pd_grid = pd_returns.mean(-1)
     p_values, d_values, _ = _cells(cfg)
     groups = by_group(suite_regimes(cfg.regimes, cfg.dofs))
-    runs, curves = [], {}
+    runs, curves, devices = [], {}, []
     for group, regimes in groups.items():
         exp = group_experiment(cfg, group, regimes)
         train_dir = out / "train" / group
@@ -150,13 +151,16 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
         else:
             stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
         train_summary = json.loads((train_dir / "summary.json").read_text())
+        devices.append(train_summary.get("device"))
         returns = stage(f"eval_{group}", lambda: _evaluate_group(cfg, exp, train_dir, out / "eval" / f"{group}.npz"))
         split = split_returns(returns, len(regimes), cfg.seeds, cfg.eval["n_p"], cfg.eval["n_d"])
         for i, (r, (grid, alone)) in enumerate(zip(regimes, split)):
             runs.append(regime_run(r, grid, alone, pd_grid, p_values, d_values, train_summary["runs"][i]))
             curves[(r.name, r.dof)] = (train_dir / "metrics.parquet", i)
     summary = {
-        "experiment": cfg.experiment, "device": device_name(), "wall_s": None, "runs": runs,
+        "experiment": cfg.experiment,
+        # where the policies were trained (an assembly or resume elsewhere does not change it)
+        "device": ", ".join(sorted({d for d in devices if d})) or device_name(), "wall_s": None, "runs": runs,
         "pd_alone": {"P": np.round(p_values, 4).tolist(), "D": np.round(d_values, 4).tolist(),
                      "grid_return_mean": np.round(pd_grid, 3).tolist(), "trials_per_cell": cfg.eval["trials"],
                      "v_rad_per_s": cfg.eval["v"]},

@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Device call A (session 2): every seed-000 run and the seed-003 suite's training, side by side.
+#   CPU cores 7-15: the ten MountainCar3D variants (20 seeds each: a latency-bound step that
+#     a CPU core runs about as fast as the GPU, see step_latency.json);
+#   GPU (driven from cores 0-6, under MPS when it starts): the HRC suite's seven training
+#     groups in four processes, MountainCar4D q / idrrl_random, Swimmer3 and Swimmer6 q / idrrl.
+# Results come back as $OUT/r.tar.xz.NN (cat them, then tar xJf). Plots are made on the CPU machine.
+set -u
+source scripts/gpu/common.sh
+RUN="python3 -m jaxrl_hrc.cli run"
+NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
+
+# 1. CPU: MountainCar3D, one variant per core
+core=7  # q and drrl_d1 (the two shortest) share core 7
+for v in q drrl_d1 drrl_d2 drrl_d3 idrrl_good idrrl_bad idrrl_random idrrl_1k idrrl_10k idrrl_25k; do
+  job mc3d_$v $core cpu $RUN configs/idrrl_mountain_car3d.yaml --variant $v --out $R/mc3d/$v $NOPLOT
+  [ $v = q ] || core=$((core + 1))
+done
+
+# 2. GPU: per-step latency at 20 seeds, default XLA flags vs WHILE loops as CUDA-graph command buffers
+for mode in default cmdbuf; do
+  flags=""; [ $mode = cmdbuf ] && flags="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL"
+  XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-6 timeout 60 python3 scripts/bench/step_latency.py \
+    configs/idrrl_swimmer3.yaml q --steps 10000 > $R/logs/latency_$mode.log 2>&1
+  echo "$mode $(tail -1 $R/logs/latency_$mode.log)" >> $R/step_latency.txt
+done
+TAB_XLA=$(python3 - $R/step_latency.txt <<'PY'
+import json, sys
+rows = {}
+for line in open(sys.argv[1]):
+    mode, _, rest = line.partition(" ")
+    try: rows[mode] = json.loads(rest)
+    except ValueError: pass
+d, c = rows.get("default"), rows.get("cmdbuf")
+ok = d and c and abs(d["checksum"] - c["checksum"]) <= 1e-6 * abs(d["checksum"]) and c["us_per_step"] < 0.8 * d["us_per_step"]
+print("--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL" if ok else "")
+PY
+)
+echo "tabular GPU jobs use XLA_FLAGS='$TAB_XLA'" | tee -a $R/step_latency.txt
+
+# 3. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
+export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps CUDA_MPS_LOG_DIRECTORY=/tmp/mps_log; mkdir -p /tmp/mps /tmp/mps_log
+if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 60 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
+  echo "MPS on" >> $R/mps.txt
+else
+  echo quit | nvidia-cuda-mps-control 2>/dev/null; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY; echo "MPS off" >> $R/mps.txt
+fi
+
+# 4. GPU: the HRC suite's training groups (no plots here), in four processes
+python3 - <<'PY'
+import yaml
+base = yaml.safe_load(open("configs/hrc_suite.yaml"))
+base["run"]["plots"] = False
+parts = {"A": ([2, 3], ["none", "one", "good", "all", "bad"]), "B": ([4, 5], ["none", "one", "good", "all", "bad"]),
+         "C": ([6], ["none", "one", "good", "all", "bad", "robot_robot"]), "D": ([5], ["more_info"])}
+for k, (dofs, regimes) in parts.items():
+    yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
+PY
+for k in A B C D; do job hrc_$k 0-6 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
+
+# 5. GPU: MountainCar4D (3M steps: the config's 5M does not fit one call) and the swimmers
+GPU_XLA=$TAB_XLA job mc4d_q 0-6 cuda $RUN configs/idrrl_mountain_car4d.yaml --variant q --out $R/mc4d/q $NOPLOT --set static.total_steps=3000000
+GPU_XLA=$TAB_XLA job mc4d_idrrl_random 0-6 cuda $RUN configs/idrrl_mountain_car4d.yaml --variant idrrl_random --out $R/mc4d/idrrl_random $NOPLOT --set static.total_steps=3000000
+for n in 3 6; do for v in q idrrl; do
+  GPU_XLA=$TAB_XLA job sw${n}_$v 0-6 cuda $RUN configs/idrrl_swimmer$n.yaml --variant $v --out $R/swimmer$n/$v $NOPLOT
+done; done
+
+# 6. wait for all jobs (each stops by LIMIT), then pack
+wait
+nvidia-smi --query-gpu=name,memory.used --format=csv >> $R/machine.txt 2>&1
+echo quit | nvidia-cuda-mps-control 2>/dev/null
+cat $R/jobs.txt
+pack
