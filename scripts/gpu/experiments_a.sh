@@ -20,7 +20,7 @@ done
 # 2. GPU: per-step latency at 20 seeds, default XLA flags vs WHILE loops as CUDA-graph command buffers
 for mode in default cmdbuf; do
   flags=""; [ $mode = cmdbuf ] && flags="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL"
-  XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-6 timeout 60 python3 scripts/bench/step_latency.py \
+  XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-6 timeout 45 python3 scripts/bench/step_latency.py \
     configs/idrrl_swimmer3.yaml q --steps 10000 > $R/logs/latency_$mode.log 2>&1
   echo "$mode $(tail -1 $R/logs/latency_$mode.log)" >> $R/step_latency.txt
 done
@@ -40,7 +40,7 @@ echo "tabular GPU jobs use XLA_FLAGS='$TAB_XLA'" | tee -a $R/step_latency.txt
 
 # 3. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
 export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps CUDA_MPS_LOG_DIRECTORY=/tmp/mps_log; mkdir -p /tmp/mps /tmp/mps_log
-if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 60 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
+if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 30 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
   echo "MPS on" >> $R/mps.txt
 else
   echo quit | nvidia-cuda-mps-control 2>/dev/null; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY; echo "MPS off" >> $R/mps.txt
