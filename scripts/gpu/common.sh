@@ -1,21 +1,27 @@
 # Sourced by the device-call scripts in scripts/gpu/: unpack the carried Python bundle, set the
 # environment, and define `job` (a background run under taskset + timeout, logged to jobs.txt)
 # and `pack` (results into at most 8 files of <= 15 MiB under $OUT, the device tool's limit).
-# The bundle .site/siteX.tar.xz is made on the CPU machine by scripts/gpu/make_bundle.sh.
+# The bundle .site/siteX.tar.xz is made on the CPU machine by scripts/gpu/make_bundle.sh;
+# the benchmark call carries the wheels of .whl_a instead (see ../shared/gpu/README.md).
 T0=$(date +%s)
 LIMIT=${LIMIT:-540}                      # seconds after T0 by which every job must have stopped
 left() { echo $(( LIMIT - ($(date +%s) - T0) )); }
-mkdir -p /tmp/site && tar xJf .site/siteX.tar.xz -C /tmp/site || { echo "bundle unpack failed"; exit 1; }
+mkdir -p /tmp/site
+if [ -f .site/siteX.tar.xz ]; then     # experiments: carry .site (pyarrow included, no brax)
+  tar xJf .site/siteX.tar.xz -C /tmp/site || { echo "bundle unpack failed"; exit 1; }
+else                                   # benchmarks: carry .whl_a (brax, gymnax; no pyarrow)
+  python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site .whl_a/*.whl || exit 1
+fi
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAXRL_HRC_CACHE=$PWD/.cache_demos TQDM_DISABLE=1 \
        XLA_PYTHON_CLIENT_PREALLOCATE=false
 R=/tmp/r; mkdir -p $R/logs
 { nvidia-smi -L; nproc; lscpu | grep -E "Model name|^CPU\(s\)"; } > $R/machine.txt 2>&1
 CPU_XLA=""  # taskset to one core is enough (measured faster than the single-thread XLA flags)
-job() {  # job NAME CORES PLATFORM(cpu|cuda) CMD...  (runs in the background)
+job() {  # [NICE=n] [GPU_XLA=flags] job NAME CORES PLATFORM(cpu|cuda) CMD...  (runs in the background)
   local name=$1 cores=$2 plat=$3; shift 3
   ( s=$(date +%s)
     if [ "$plat" = cpu ]; then export XLA_FLAGS="$CPU_XLA"; else export XLA_FLAGS="${GPU_XLA:-}"; fi
-    JAX_PLATFORMS=$plat taskset -c "$cores" timeout "$(left)" "$@" > "$R/logs/$name.log" 2>&1; rc=$?
+    JAX_PLATFORMS=$plat nice -n "${NICE:-0}" taskset -c "$cores" timeout "$(left)" "$@" > "$R/logs/$name.log" 2>&1; rc=$?
     echo "$name rc=$rc start_s=$((s - T0)) wall_s=$(( $(date +%s) - s )) platform=$plat cores=$cores" >> $R/jobs.txt ) &
 }
 pack() {  # everything under $R but checkpoints, xz-compressed, split into <= 15 MiB parts

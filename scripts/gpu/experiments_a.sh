@@ -2,20 +2,27 @@
 # Device call A (session 2): every seed-000 run and the seed-003 suite's training, side by side.
 #   CPU cores 7-15: the ten MountainCar3D variants (20 seeds each: a latency-bound step that
 #     a CPU core runs about as fast as the GPU, see step_latency.json);
+#     plus the MountainCar3D generalisation comparison's TD variants;
 #   GPU (driven from cores 0-6, under MPS when it starts): the HRC suite's seven training
-#     groups in four processes, MountainCar4D q / idrrl_random, Swimmer3 and Swimmer6 q / idrrl.
+#     groups in four processes, then at lower priority MountainCar4D q / idrrl_random, Swimmer3
+#     and Swimmer6 q / idrrl, the Swimmer3 generalisation comparison and both evolution runs.
 # Results come back as $OUT/r.tar.xz.NN (cat them, then tar xJf). Plots are made on the CPU machine.
 set -u
 source scripts/gpu/common.sh
 RUN="python3 -m jaxrl_hrc.cli run"
 NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
 
-# 1. CPU: MountainCar3D, one variant per core
-core=7  # q and drrl_d1 (the two shortest) share core 7
-for v in q drrl_d1 drrl_d2 drrl_d3 idrrl_good idrrl_bad idrrl_random idrrl_1k idrrl_10k idrrl_25k; do
-  job mc3d_$v $core cpu $RUN configs/idrrl_mountain_car3d.yaml --variant $v --out $R/mc3d/$v $NOPLOT
-  [ $v = q ] || core=$((core + 1))
-done
+# 1. CPU: MountainCar3D (seed 000) and the MountainCar3D generalisation comparison (issue 11),
+#    pinned so that no core holds more than about 400 s of work
+cpu_job() { NICE=5 job "$1" "$2" cpu $RUN "${@:3}"; }
+mc3d() { cpu_job mc3d_$1 $2 configs/idrrl_mountain_car3d.yaml --variant $1 --out $R/mc3d/$1 $NOPLOT; }
+gen() { cpu_job gen_mc3d_$1 $2 configs/generalisation_mountaincar3d.yaml --variant $1 --out $R/gen_mc3d/$1 $NOPLOT; }
+mc3d q 7; mc3d drrl_d1 7; gen q 7
+mc3d drrl_d2 8; gen vqql 8
+mc3d drrl_d3 9; gen cmac_1d 9
+mc3d idrrl_good 10; gen drrl 10
+mc3d idrrl_bad 11; gen idrrl 11
+mc3d idrrl_random 12; mc3d idrrl_1k 13; mc3d idrrl_10k 14; mc3d idrrl_25k 15
 
 # 2. GPU: per-step latency at 20 seeds, default XLA flags vs WHILE loops as CUDA-graph command buffers
 for mode in default cmdbuf; do
@@ -58,12 +65,19 @@ for k, (dofs, regimes) in parts.items():
 PY
 for k in A B C D; do job hrc_$k 0-6 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
-# 5. GPU: MountainCar4D (3M steps: the config's 5M does not fit one call) and the swimmers
-GPU_XLA=$TAB_XLA job mc4d_q 0-6 cuda $RUN configs/idrrl_mountain_car4d.yaml --variant q --out $R/mc4d/q $NOPLOT --set static.total_steps=3000000
-GPU_XLA=$TAB_XLA job mc4d_idrrl_random 0-6 cuda $RUN configs/idrrl_mountain_car4d.yaml --variant idrrl_random --out $R/mc4d/idrrl_random $NOPLOT --set static.total_steps=3000000
+# 5. GPU, at a lower priority than the suite: MountainCar4D (3M steps: the config's 5M does not
+#    fit one call), the swimmers, the Swimmer3 generalisation comparison and both evolution runs
+tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-6 cuda $RUN "${@:2}"; }
+for v in q idrrl_random; do
+  tab mc4d_$v configs/idrrl_mountain_car4d.yaml --variant $v --out $R/mc4d/$v $NOPLOT --set static.total_steps=3000000
+done
 for n in 3 6; do for v in q idrrl; do
-  GPU_XLA=$TAB_XLA job sw${n}_$v 0-6 cuda $RUN configs/idrrl_swimmer$n.yaml --variant $v --out $R/swimmer$n/$v $NOPLOT
+  tab sw${n}_$v configs/idrrl_swimmer$n.yaml --variant $v --out $R/swimmer$n/$v $NOPLOT
 done; done
+for v in q vqql cmac_1d drrl idrrl evolution; do
+  tab gen_sw3_$v configs/generalisation_swimmer3.yaml --variant $v --out $R/gen_sw3/$v $NOPLOT
+done
+tab gen_mc3d_evolution configs/generalisation_mountaincar3d.yaml --variant evolution --out $R/gen_mc3d/evolution $NOPLOT
 
 # 6. wait for all jobs (each stops by LIMIT), then pack
 wait
