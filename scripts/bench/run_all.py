@@ -98,7 +98,7 @@ def collect(raw: Path, old: dict) -> list[dict]:
     if pb and "ours" in pb:
         brax = pb.get("brax", {})
         entries["ppo_ball_table"] = dict(entry(
-            "ppo_ball_table", pb.get("config", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
+            "ppo_ball_table", pb.get("settings", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
             notes=f"equal env steps; ours eval {pb['ours'].get('eval_return_mean')}, brax eval {brax.get('eval_return_mean')}",
             peer="brax ppo", peer_steps_per_s=brax.get("steps_per_s")), device=pb.get("device"))
     return list(entries.values())
