@@ -22,10 +22,25 @@ def versions() -> dict:
     return out
 
 
+def cpu_model() -> str | None:
+    """The processor's model name from /proc/cpuinfo (Linux), else None."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None
+
+
 def device_name() -> str:
-    """The card name (e.g. 'NVIDIA H100 80GB HBM3') or 'cpu', with a count when > 1."""
+    """The card name (e.g. 'NVIDIA H100 80GB HBM3') or 'cpu (<model>)', with a count when > 1."""
     devs = jax.devices()
-    kind = devs[0].device_kind if devs[0].platform != "cpu" else "cpu"
+    if devs[0].platform == "cpu":
+        model = cpu_model()
+        kind = f"cpu ({model})" if model else "cpu"
+    else:
+        kind = devs[0].device_kind
     return kind if len(devs) == 1 else f"{len(devs)}x {kind}"
 
 
