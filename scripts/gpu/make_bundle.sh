@@ -3,8 +3,10 @@
 # (MJX, flax, optax, gymnasium, yaml, tqdm, ... from .whl_a, plus a pyarrow reduced to its
 # Parquet core), unpacked and xz-compressed so it fits the device tool's 64 MiB carry limit.
 # Needs the wheels of ../shared/gpu/fetch_wheels.sh in .whl_a/ and pyarrow's in .whl_b/.
+# Usage: scripts/gpu/make_bundle.sh [OUTPUT]   (default .site/siteX.tar.xz)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+DEST=$(realpath -m "${1:-.site/siteX.tar.xz}")
 S=$(mktemp -d)
 python3 -m pip install -q --no-index --no-deps --no-compile --target "$S" --python-version 3.12 \
   --implementation cp --abi cp312 --abi abi3 --abi none --only-binary=:all: \
@@ -21,7 +23,7 @@ rm -rf pyarrow/include pyarrow/tests pyarrow/src mujoco/doc
 find . -name __pycache__ -prune -exec rm -rf {} + ; find . -type d \( -name tests -o -name test \) -prune -exec rm -rf {} +
 find . \( -name "*.pyx" -o -name "*.pxd" -o -name "*.h" -o -name "*.cc" \) -delete
 cd - >/dev/null
-mkdir -p .site
-tar cf - -C "$S" . | xz -T0 -6 > .site/siteX.tar.xz
+mkdir -p "$(dirname "$DEST")"
+tar cf - -C "$S" . | xz -T0 -6 > "$DEST"
 rm -rf "$S"
-ls -la .site/siteX.tar.xz
+ls -la "$DEST"
