@@ -22,13 +22,15 @@ def main(argv=None) -> int:
     ap.add_argument("--config", required=True, help="suite YAML (configs/hrc_suite.yaml)")
     ap.add_argument("--out", required=True, help="output folder (reused to resume)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    ap.add_argument("--assemble-only", action="store_true",
+                    help="train and evaluate nothing: summarise and plot the finished groups (say, after a GPU run)")
     args = ap.parse_args(argv)
     try:
         cfg = load_suite(args.config)
     except ConfigError as err:
         print(f"hrc_suite: error: {err}", file=sys.stderr)
         return 2
-    run_suite(cfg, args.out, show_progress=not args.quiet)
+    run_suite(cfg, args.out, show_progress=not args.quiet, assemble_only=args.assemble_only)
     return 0
 
 

@@ -121,8 +121,12 @@ def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path):
         return z["returns"]
 
 
-def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
-    """Run (or resume) the whole suite into ``out_dir``; return the hrc.json dict."""
+def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_only: bool = False) -> dict:
+    """Run (or resume) the whole suite into ``out_dir``; return the hrc.json dict.
+
+    ``assemble_only``: train and evaluate nothing; summarise and plot the groups whose
+    training and evaluation already finished (say, on a GPU), listing the others.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "suite_config.yaml", yaml.safe_dump(cfg.resolved(), sort_keys=False))
@@ -138,18 +142,28 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
         _say(f"{name}: {stages[name]:.1f} s")
         return result
 
+    if assemble_only and not (out / "eval" / "pd_alone.npz").exists():
+        raise FileNotFoundError(f"{out / 'eval' / 'pd_alone.npz'}: the PD-alone grid did not finish (assemble only)")
     pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out))
     pd_grid = pd_returns.mean(-1)
     p_values, d_values, _ = _cells(cfg)
     groups = by_group(suite_regimes(cfg.regimes, cfg.dofs))
-    runs, curves, devices = [], {}, []
+    runs, curves, devices, missing = [], {}, [], []
     for group, regimes in groups.items():
         exp = group_experiment(cfg, group, regimes)
         train_dir = out / "train" / group
         if training_finished(exp, train_dir):
             _say(f"train_{group}: finished earlier, skipped")
+        elif assemble_only:
+            _say(f"train_{group}: not finished, left out (assemble only)")
+            missing.append(group)
+            continue
         else:
             stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
+        if assemble_only and not (out / "eval" / f"{group}.npz").exists():
+            _say(f"eval_{group}: not finished, left out (assemble only)")
+            missing.append(group)
+            continue
         train_summary = json.loads((train_dir / "summary.json").read_text())
         devices.append(train_summary.get("device"))
         returns = stage(f"eval_{group}", lambda: _evaluate_group(cfg, exp, train_dir, out / "eval" / f"{group}.npz"))
@@ -164,7 +178,7 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True) -> dict:
         "pd_alone": {"P": np.round(p_values, 4).tolist(), "D": np.round(d_values, 4).tolist(),
                      "grid_return_mean": np.round(pd_grid, 3).tolist(), "trials_per_cell": cfg.eval["trials"],
                      "v_rad_per_s": cfg.eval["v"]},
-        "stages_s": stages, "config": cfg.resolved(),
+        "stages_s": stages, "config": cfg.resolved(), "missing_groups": missing,
     }
     if cfg.run["plots"]:
         from jaxrl_hrc.hrc import plots

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# On the CPU machine, after device call A: unpack its parts (directory $1), merge the per-variant
+# folders, plot, assemble the HRC suite (plots on this CPU) and write the docs/results JSON files.
+set -eu
+cd "$(dirname "$0")/../.."
+SRC=$1; W=${2:-runs/call_a}
+rm -rf "$W"; mkdir -p "$W"; cat "$SRC"/r.tar.xz.* | tar xJf - -C "$W"
+R=$W/r
+PY="env PYTHONPATH=. .venv/bin/python"
+CMD="bash scripts/gpu/experiments_a.sh"
+have() { for d in "$@"; do [ -f "$d/summary.json" ] && echo "$d"; done; }
+merge() {  # merge NAME EXPERIMENT DIR...
+  local name=$1 exp=$2; shift 2
+  local dirs; dirs=$(have "$@")
+  [ -n "$dirs" ] && $PY scripts/merge_runs.py $dirs --out docs/results/$name --experiment $exp --command "$CMD" || true
+}
+merge idrrl_mc3d idrrl_mountain_car3d $R/mc3d/{q,drrl_d1,drrl_d2,drrl_d3,idrrl_good,idrrl_bad,idrrl_random,idrrl_1k,idrrl_10k,idrrl_25k}
+merge idrrl_mc4d idrrl_mountain_car4d $R/mc4d/{q,idrrl_random}
+merge idrrl_swimmer3 idrrl_swimmer3 $R/swimmer3/{q,idrrl}
+merge idrrl_swimmer6 idrrl_swimmer6 $R/swimmer6/{q,idrrl}
+merge generalisation_mc3d generalisation_mountaincar3d $R/gen_mc3d/{q,drrl,idrrl,vqql,cmac_1d,evolution}
+merge generalisation_sw3 generalisation_swimmer3 $R/gen_sw3/{q,drrl,idrrl,vqql,cmac_1d,evolution}
+# the HRC suite: every stage that finished on the device is skipped; plots are drawn here
+if [ -d $R/hrc ]; then
+  rm -rf runs/hrc; cp -r $R/hrc runs/hrc
+  $PY scripts/hrc_suite.py --config configs/hrc_suite.yaml --out runs/hrc --quiet --assemble-only || echo "hrc assembly incomplete"
+fi
+cat $R/jobs.txt
