@@ -180,3 +180,13 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     assert "train_dof2: finished earlier, skipped" in capsys.readouterr().out
     assert again["runs"] == summary["runs"]
     assert policy_from_carry  # exported API used by final_policies
+    # assemble only (e.g. on a CPU after a GPU run): a group without results is listed, not trained
+    import shutil
+
+    cfg_more = parse_suite(dict(TINY, regimes=["none", "one", "more_info"]))
+    capsys.readouterr()
+    partial = run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)
+    assert "not finished, left out (assemble only)" in capsys.readouterr().out
+    assert partial["missing_groups"] == ["full_obs_dof5"] and partial["runs"] == summary["runs"]
+    shutil.rmtree(tmp_path / "train" / "dof2")
+    assert run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)["runs"] == []
