@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
 # Device call A (session 2): every seed-000 run and the seed-003 suite's training, side by side.
-#   CPU cores 7-15: the ten MountainCar3D variants (20 seeds each: a latency-bound step that
-#     a CPU core runs about as fast as the GPU, see step_latency.json);
-#     plus the MountainCar3D generalisation comparison's TD variants;
-#   GPU (driven from cores 0-6, under MPS when it starts): the HRC suite's seven training
+#   (the MountainCar3D runs, seed 000 and generalisation, ran on the CPU machine instead: at 20
+#   seeds their step is latency bound and a CPU core runs it about as fast, see step_latency)
+#   GPU (driven from all 16 cores, under MPS when it starts): the HRC suite's seven training
 #     groups in four processes, then at lower priority MountainCar4D q / idrrl_random, Swimmer3
 #     and Swimmer6 q / idrrl, the Swimmer3 generalisation comparison and both evolution runs.
 # Results come back as $OUT/r.tar.xz.NN (cat them, then tar xJf). Plots are made on the CPU machine.
@@ -12,22 +11,10 @@ source scripts/gpu/common.sh
 RUN="python3 -m jaxrl_hrc.cli run"
 NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
 
-# 1. CPU: MountainCar3D (seed 000) and the MountainCar3D generalisation comparison (issue 11),
-#    pinned so that no core holds more than about 400 s of work
-cpu_job() { NICE=5 job "$1" "$2" cpu $RUN "${@:3}"; }
-mc3d() { cpu_job mc3d_$1 $2 configs/idrrl_mountain_car3d.yaml --variant $1 --out $R/mc3d/$1 $NOPLOT; }
-gen() { cpu_job gen_mc3d_$1 $2 configs/generalisation_mountaincar3d.yaml --variant $1 --out $R/gen_mc3d/$1 $NOPLOT; }
-mc3d q 7; mc3d drrl_d1 7; gen q 7
-mc3d drrl_d2 8; gen vqql 8
-mc3d drrl_d3 9; gen cmac_1d 9
-mc3d idrrl_good 10; gen drrl 10
-mc3d idrrl_bad 11; gen idrrl 11
-mc3d idrrl_random 12; mc3d idrrl_1k 13; mc3d idrrl_10k 14; mc3d idrrl_25k 15
-
 # 2. GPU: per-step latency at 20 seeds, default XLA flags vs WHILE loops as CUDA-graph command buffers
 for mode in default cmdbuf; do
   flags=""; [ $mode = cmdbuf ] && flags="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL"
-  XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-6 timeout 45 python3 scripts/bench/step_latency.py \
+  XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-15 timeout 45 python3 scripts/bench/step_latency.py \
     configs/idrrl_swimmer3.yaml q --steps 10000 > $R/logs/latency_$mode.log 2>&1
   echo "$mode $(tail -1 $R/logs/latency_$mode.log)" >> $R/step_latency.txt
 done
@@ -63,11 +50,11 @@ parts = {"A": ([2, 3], ["none", "one", "good", "all", "bad"]), "B": ([4, 5], ["n
 for k, (dofs, regimes) in parts.items():
     yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
 PY
-for k in A B C D; do job hrc_$k 0-6 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
+for k in A B C D; do job hrc_$k 0-15 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
 # 5. GPU, at a lower priority than the suite: MountainCar4D (3M steps: the config's 5M does not
-#    fit one call), the swimmers, the Swimmer3 generalisation comparison and both evolution runs
-tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-6 cuda $RUN "${@:2}"; }
+#    fit one call), the swimmers and the Swimmer3 generalisation comparison
+tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-15 cuda $RUN "${@:2}"; }
 for v in q idrrl_random; do
   tab mc4d_$v configs/idrrl_mountain_car4d.yaml --variant $v --out $R/mc4d/$v $NOPLOT --set static.total_steps=3000000
 done
@@ -77,7 +64,6 @@ done; done
 for v in q vqql cmac_1d drrl idrrl evolution; do
   tab gen_sw3_$v configs/generalisation_swimmer3.yaml --variant $v --out $R/gen_sw3/$v $NOPLOT
 done
-tab gen_mc3d_evolution configs/generalisation_mountaincar3d.yaml --variant evolution --out $R/gen_mc3d/evolution $NOPLOT
 
 # 6. wait for all jobs (each stops by LIMIT), then pack
 wait
