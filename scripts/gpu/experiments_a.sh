@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Device call A (session 2): every seed-000 run and the seed-003 suite's training, side by side.
-#   (the MountainCar3D runs, seed 000 and generalisation, ran on the CPU machine instead: at 20
-#   seeds their step is latency bound and a CPU core runs it about as fast, see step_latency)
+#   (the MountainCar3D/4D and Swimmer3 seed-000 runs and the MountainCar3D generalisation runs
+#   ran on the CPU machine instead: at 20 seeds their step is latency bound)
 #   GPU (driven from all 16 cores, under MPS when it starts): the HRC suite's seven training
-#     groups in four processes, then at lower priority MountainCar4D q / idrrl_random, Swimmer3
-#     and Swimmer6 q / idrrl, the Swimmer3 generalisation comparison and both evolution runs.
+#     groups in four processes, then at lower priority Swimmer6 q / idrrl and the Swimmer3
+#     generalisation comparison (six variants).
 # Results come back as $OUT/r.tar.xz.NN (cat them, then tar xJf). Plots are made on the CPU machine.
 set -u
 source scripts/gpu/common.sh
@@ -52,15 +52,12 @@ for k, (dofs, regimes) in parts.items():
 PY
 for k in A B C D; do job hrc_$k 0-15 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
-# 5. GPU, at a lower priority than the suite: MountainCar4D (3M steps: the config's 5M does not
-#    fit one call), the swimmers and the Swimmer3 generalisation comparison
+# 5. GPU, at a lower priority than the suite: Swimmer6 q / idrrl and the Swimmer3 generalisation
+#    comparison (MountainCar4D and Swimmer3 q / idrrl run on the CPU machine)
 tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-15 cuda $RUN "${@:2}"; }
-for v in q idrrl_random; do
-  tab mc4d_$v configs/idrrl_mountain_car4d.yaml --variant $v --out $R/mc4d/$v $NOPLOT --set static.total_steps=3000000
+for v in q idrrl; do
+  tab sw6_$v configs/idrrl_swimmer6.yaml --variant $v --out $R/swimmer6/$v $NOPLOT
 done
-for n in 3 6; do for v in q idrrl; do
-  tab sw${n}_$v configs/idrrl_swimmer$n.yaml --variant $v --out $R/swimmer$n/$v $NOPLOT
-done; done
 for v in q vqql cmac_1d drrl idrrl evolution; do
   tab gen_sw3_$v configs/generalisation_swimmer3.yaml --variant $v --out $R/gen_sw3/$v $NOPLOT
 done
