@@ -15,7 +15,12 @@ def _label(df_cols, rows, axis_keys) -> str:
 
 
 def _curves(cols, x_key, y_key, axis_keys, smooth: int):
-    """Mean ± sem over seeds of ``y`` at each ``x`` index, per (variant, point)."""
+    """Mean ± sem over seeds of ``y`` at each ``x`` index, per (variant, point).
+
+    Only the x indices every seed reached are kept: past the shortest seed's last episode a
+    mean would be over a shrinking, selected subset of seeds (the ones with more, usually
+    shorter, episodes), which reads as a trend that is not there.
+    """
     groups = {}
     for i, key in enumerate(zip(cols["variant"], cols["point"])):
         groups.setdefault(key, []).append(i)
@@ -29,9 +34,11 @@ def _curves(cols, x_key, y_key, axis_keys, smooth: int):
         for j, s in enumerate(np.unique(seeds)):
             sel = seeds == s
             mat[j, xs[sel]] = cols[y_key][rows][sel]
-        if smooth > 1 and n_x >= smooth:
+        common = int(np.min(np.argmin(np.concatenate([np.isfinite(mat), np.zeros((len(mat), 1), bool)], 1), 1)))
+        mat = mat[:, :max(common, 1)]
+        if smooth > 1 and mat.shape[1] >= smooth:
             kernel = np.ones(smooth) / smooth
-            mat = np.stack([np.convolve(np.nan_to_num(r, nan=np.nanmean(r)), kernel, "valid") for r in mat])
+            mat = np.stack([np.convolve(r, kernel, "valid") for r in mat])
         count = np.sum(np.isfinite(mat), 0)
         ok = count > 0
         mean = np.nanmean(np.where(ok, mat, 0.0), 0)
