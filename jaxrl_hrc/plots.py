@@ -34,8 +34,8 @@ def _curves(cols, x_key, y_key, axis_keys, smooth: int):
         for j, s in enumerate(np.unique(seeds)):
             sel = seeds == s
             mat[j, xs[sel]] = cols[y_key][rows][sel]
-        common = int(np.min(np.argmin(np.concatenate([np.isfinite(mat), np.zeros((len(mat), 1), bool)], 1), 1)))
-        mat = mat[:, :max(common, 1)]
+        leading = np.cumprod(np.isfinite(mat), axis=1).sum(axis=1)  # episodes each seed has, from 0
+        mat = mat[:, :max(int(leading.min()), 1)]
         if smooth > 1 and mat.shape[1] >= smooth:
             kernel = np.ones(smooth) / smooth
             mat = np.stack([np.convolve(r, kernel, "valid") for r in mat])

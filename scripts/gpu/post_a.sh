@@ -14,12 +14,10 @@ merge() {  # merge NAME EXPERIMENT DIR...
   local dirs; dirs=$(have "$@")
   [ -n "$dirs" ] && $PY scripts/merge_runs.py $dirs --out docs/results/$name --experiment $exp --command "$CMD" || true
 }
-merge idrrl_mc3d idrrl_mountain_car3d $R/mc3d/{q,drrl_d1,drrl_d2,drrl_d3,idrrl_good,idrrl_bad,idrrl_random,idrrl_1k,idrrl_10k,idrrl_25k}
-merge idrrl_mc4d idrrl_mountain_car4d $R/mc4d/{q,idrrl_random}
-merge idrrl_swimmer3 idrrl_swimmer3 $R/swimmer3/{q,idrrl}
+# what call A runs on the GPU; the Swimmer3 comparison goes to its own folder so that the
+# committed CPU one (docs/results/generalisation_sw3) is kept for comparison
 merge idrrl_swimmer6 idrrl_swimmer6 $R/swimmer6/{q,idrrl}
-merge generalisation_mc3d generalisation_mountaincar3d $R/gen_mc3d/{q,drrl,idrrl,vqql,cmac_1d,evolution}
-merge generalisation_sw3 generalisation_swimmer3 $R/gen_sw3/{q,drrl,idrrl,vqql,cmac_1d,evolution}
+merge generalisation_sw3_gpu generalisation_swimmer3 $R/gen_sw3/{q,drrl,idrrl,vqql,cmac_1d,evolution}
 # the HRC suite: every stage that finished on the device is skipped; plots are drawn here
 if [ -d $R/hrc ]; then
   rm -rf runs/hrc; cp -r $R/hrc runs/hrc
