@@ -15,6 +15,9 @@ fi
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAXRL_HRC_CACHE=$PWD/.cache_demos TQDM_DISABLE=1 \
        XLA_PYTHON_CLIENT_PREALLOCATE=false
 R=/tmp/r; mkdir -p $R/logs
+# a later call continues an earlier one: carry .resume (the unpacked r/ of the last call's parts);
+# the HRC suite resumes from its checkpoints and skips finished evaluations
+if [ -d .resume/r/hrc ]; then cp -r .resume/r/hrc $R/hrc; echo "resumed hrc from .resume" >> $R/jobs.txt; fi
 { nvidia-smi -L; nproc; lscpu | grep -E "Model name|^CPU\(s\)"; } > $R/machine.txt 2>&1
 CPU_XLA=""  # taskset to one core is enough (measured faster than the single-thread XLA flags)
 job() {  # [NICE=n] [GPU_XLA=flags] job NAME CORES PLATFORM(cpu|cuda) CMD...  (runs in the background)
@@ -24,7 +27,8 @@ job() {  # [NICE=n] [GPU_XLA=flags] job NAME CORES PLATFORM(cpu|cuda) CMD...  (r
     JAX_PLATFORMS=$plat nice -n "${NICE:-0}" taskset -c "$cores" timeout "$(left)" "$@" > "$R/logs/$name.log" 2>&1; rc=$?
     echo "$name rc=$rc start_s=$((s - T0)) wall_s=$(( $(date +%s) - s )) platform=$plat cores=$cores" >> $R/jobs.txt ) &
 }
-pack() {  # everything under $R but checkpoints, xz-compressed, split into <= 15 MiB parts
-  (cd /tmp && tar cf - --exclude=checkpoints r | xz -T0 -6 > /tmp/r.tar.xz) && split -b 15M -d /tmp/r.tar.xz "$OUT/r.tar.xz."
+pack() {  # everything under $R but the tabular checkpoints (GBs), xz-compressed, in <= 15 MiB parts
+  # (the HRC suite's PPO checkpoints are a few MB and let a later call resume it)
+  (cd /tmp && tar cf - --exclude='r/swimmer6/*/checkpoints' --exclude='r/gen_sw3/*/checkpoints' r | xz -T0 -6 > /tmp/r.tar.xz) && split -b 15M -d /tmp/r.tar.xz "$OUT/r.tar.xz."
   ls -la "$OUT"
 }

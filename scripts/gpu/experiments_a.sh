@@ -11,7 +11,27 @@ source scripts/gpu/common.sh
 RUN="python3 -m jaxrl_hrc.cli run"
 NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
 
-# 2. GPU: per-step latency at 20 seeds, default XLA flags vs WHILE loops as CUDA-graph command buffers
+# 2. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
+export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps CUDA_MPS_LOG_DIRECTORY=/tmp/mps_log; mkdir -p /tmp/mps /tmp/mps_log
+if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 30 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
+  echo "MPS on" >> $R/mps.txt
+else
+  echo quit | nvidia-cuda-mps-control 2>/dev/null; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY; echo "MPS off" >> $R/mps.txt
+fi
+
+# 3. GPU: the HRC suite's training groups (no plots here), in four processes
+python3 - <<'PY'
+import yaml
+base = yaml.safe_load(open("configs/hrc_suite.yaml"))
+base["run"]["plots"] = False
+parts = {"A": ([2, 3], ["none", "one", "good", "all", "bad"]), "B": ([4, 5], ["none", "one", "good", "all", "bad"]),
+         "C": ([6], ["none", "one", "good", "all", "bad", "robot_robot"]), "D": ([5], ["more_info"])}
+for k, (dofs, regimes) in parts.items():
+    yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
+PY
+for k in A B C D; do job hrc_$k 0-15 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
+
+# 4. GPU: per-step latency at 20 seeds (while the suite compiles on the CPU cores; a rough A/B), default XLA flags vs WHILE loops as CUDA-graph command buffers
 for mode in default cmdbuf; do
   flags=""; [ $mode = cmdbuf ] && flags="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL"
   XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-15 timeout 45 python3 scripts/bench/step_latency.py \
@@ -31,26 +51,6 @@ print("--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,
 PY
 )
 echo "tabular GPU jobs use XLA_FLAGS='$TAB_XLA'" | tee -a $R/step_latency.txt
-
-# 3. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
-export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps CUDA_MPS_LOG_DIRECTORY=/tmp/mps_log; mkdir -p /tmp/mps /tmp/mps_log
-if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 30 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
-  echo "MPS on" >> $R/mps.txt
-else
-  echo quit | nvidia-cuda-mps-control 2>/dev/null; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY; echo "MPS off" >> $R/mps.txt
-fi
-
-# 4. GPU: the HRC suite's training groups (no plots here), in four processes
-python3 - <<'PY'
-import yaml
-base = yaml.safe_load(open("configs/hrc_suite.yaml"))
-base["run"]["plots"] = False
-parts = {"A": ([2, 3], ["none", "one", "good", "all", "bad"]), "B": ([4, 5], ["none", "one", "good", "all", "bad"]),
-         "C": ([6], ["none", "one", "good", "all", "bad", "robot_robot"]), "D": ([5], ["more_info"])}
-for k, (dofs, regimes) in parts.items():
-    yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
-PY
-for k in A B C D; do job hrc_$k 0-15 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
 # 5. GPU, at a lower priority than the suite: Swimmer6 q / idrrl and the Swimmer3 generalisation
 #    comparison (MountainCar4D and Swimmer3 q / idrrl run on the CPU machine)
