@@ -1,0 +1,227 @@
+"""Seed 003's claims (§5.1.3–§5.1.6) checked against an hrc.json summary, with numbers.
+
+The thesis states its findings in words, from one seed per condition. Each check below turns
+one sentence into a rule over the suite's figures (5 or more seeds); the rules are ours and
+are printed next to every verdict. Verdicts are "holds", "does not hold", "inconclusive"
+(a difference within two standard errors), or "not run" (the groups it needs are missing).
+
+- **robot_alone** (§5.1.3, "Both the four and five DOF agents ... perform on par or even
+  better than ... the best emulated human acting alone"): the ``none`` policy with the
+  human still, at 4 and 5 DOF, reaches at least 98 % of the best PD-alone cell.
+- **one_dof_trend** (§5.1.4, single good collaborator, "the general trend of higher DOF
+  outperforming lower DOF"): Spearman's rank correlation between DOF and the ``one``
+  regime's mean grid return is at least 0.8 (at most two adjacent swaps among five DOFs).
+- **one_6dof_every_cell** (§5.1.4, "The six DOF agent perform on par with the baseline or
+  better for each combination of P and D"): every cell of ``one`` at 6 DOF has a seed-mean
+  return of at least PD alone minus two standard errors (over seeds) of that cell.
+- **bad_hurts** (§5.1.4, "a poorly chosen training partner does have a negative effect"):
+  at 4 or more of the 5 DOFs, ``bad``'s mean grid return is below the mean of ``one`` and
+  ``good`` by more than two standard errors.
+- **all_bimodal_in_D** (§5.1.4, all collaborators: bimodal distributions "related to the D
+  parameter value"): at 3 or more DOFs, the 100 cell returns of ``all`` have Sarle's
+  bimodality coefficient above 5/9 (the value of a uniform distribution) and D explains
+  more of the between-cell variance than P (eta², a one-way split by column vs by row).
+- **robot_robot_worse** (§5.1.5, "two robots ... performs worse than the one acting alone in
+  four and five DOF"): ``robot_robot``'s return is below the ``none`` 5-DOF policy's
+  return alone (human still), by more than two standard errors.
+- **more_info_no_gain** (§5.1.6, "no major improvement of the reward"): ``more_info``'s mean
+  grid return exceeds ``good`` at 5 DOF by less than 5 % of ``good``'s.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+PD_DOFS = (2, 3, 4, 5, 6)
+SE_FACTOR = 2.0
+
+
+def _runs(summary) -> dict:
+    return {(r["variant"], r["extra"]["dof"]): r for r in summary["runs"]}
+
+
+def _result(claim, thesis, rule, verdict, numbers) -> dict:
+    return {"claim": claim, "thesis": thesis, "rule": rule, "verdict": verdict, "numbers": numbers}
+
+
+def _missing(claim, thesis, rule, keys) -> dict:
+    return _result(claim, thesis, rule, "not run", {"missing": [f"{v}@{d}" for v, d in keys]})
+
+
+def _diff_verdict(diff, se, want_negative: bool) -> str:
+    """'holds' when diff has the wanted sign beyond SE_FACTOR standard errors."""
+    if abs(diff) <= SE_FACTOR * se:
+        return "inconclusive"
+    return "holds" if (diff < 0) == want_negative else "does not hold"
+
+
+def _seed_means(run) -> np.ndarray:
+    return np.asarray(run["extra"]["seed_grid_return_mean"], np.float64)
+
+
+def _se_of_mean(x) -> float:
+    x = np.asarray(x, np.float64)
+    return float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else 0.0
+
+
+def _alone_seed_means(run) -> np.ndarray:
+    return np.asarray(run["extra"]["alone_returns"], np.float64).mean(-1)
+
+
+def spearman(x, y) -> float:
+    """Spearman's rank correlation (average ranks for ties)."""
+    def ranks(a):
+        a = np.asarray(a, np.float64)
+        order = a.argsort(kind="stable")
+        r = np.empty(a.size)
+        r[order] = np.arange(a.size)
+        for v in np.unique(a):  # average ranks of ties
+            r[a == v] = r[a == v].mean()
+        return r
+    rx, ry = ranks(x), ranks(y)
+    if rx.std() == 0 or ry.std() == 0:
+        return 0.0
+    return float(np.corrcoef(rx, ry)[0, 1])
+
+
+def bimodality_coefficient(x) -> float:
+    """Sarle's sample bimodality coefficient (g² + 1) / (k + 3(n−1)²/((n−2)(n−3)))."""
+    x = np.asarray(x, np.float64).ravel()
+    n = x.size
+    if n < 4 or x.std() == 0:
+        return float("nan")
+    z = (x - x.mean()) / x.std()
+    g = (z**3).mean() * math.sqrt(n * (n - 1)) / (n - 2)  # adjusted skewness
+    k = (n - 1) / ((n - 2) * (n - 3)) * ((n + 1) * ((z**4).mean() - 3) + 6)  # adjusted excess kurtosis
+    return float((g**2 + 1) / (k + 3 * (n - 1) ** 2 / ((n - 2) * (n - 3))))
+
+
+def eta_squared(grid, axis: int) -> float:
+    """Share of the variance of ``grid`` [nP, nD] explained by its ``axis`` (0: P rows, 1: D columns)."""
+    g = np.asarray(grid, np.float64)
+    total = ((g - g.mean()) ** 2).sum()
+    if total == 0:
+        return 0.0
+    means = g.mean(axis=1 - axis)
+    return float(g.shape[1 - axis] * ((means - g.mean()) ** 2).sum() / total)
+
+
+def check_robot_alone(summary) -> dict:
+    thesis = "§5.1.3: the robot alone at 4-5 DOF matches or beats the best PD alone"
+    rule = "none@4 and none@5 return alone (human still) >= 0.98 x best PD-alone cell"
+    runs = _runs(summary)
+    need = [("none", 4), ("none", 5)]
+    if any(k not in runs for k in need):
+        return _missing("robot_alone", thesis, rule, [k for k in need if k not in runs])
+    best = float(np.max(summary["pd_alone"]["grid_return_mean"]))
+    alone = {d: runs[("none", d)]["extra"]["alone_return_mean"] for d in (4, 5)}
+    ok = all(a >= 0.98 * best for a in alone.values())
+    return _result("robot_alone", thesis, rule, "holds" if ok else "does not hold",
+                   {"best_pd_alone": best, **{f"none@{d}_alone": a for d, a in alone.items()}})
+
+
+def check_one_dof_trend(summary) -> dict:
+    thesis = "§5.1.4: trained with one good collaborator, higher DOF does better"
+    rule = "Spearman rho(DOF, mean grid return of `one`) >= 0.8 over DOF 2-6"
+    runs = _runs(summary)
+    need = [("one", d) for d in PD_DOFS]
+    if any(k not in runs for k in need):
+        return _missing("one_dof_trend", thesis, rule, [k for k in need if k not in runs])
+    means = [runs[k]["final_return_mean"] for k in need]
+    rho = spearman(PD_DOFS, means)
+    return _result("one_dof_trend", thesis, rule, "holds" if rho >= 0.8 else "does not hold",
+                   {"rho": rho, **{f"one@{d}": m for d, m in zip(PD_DOFS, means)}})
+
+
+def check_one_6dof_every_cell(summary) -> dict:
+    thesis = "§5.1.4: trained with one good collaborator, 6 DOF is on par with or better than PD alone in every cell"
+    rule = "every cell of one@6: seed-mean return >= PD alone - 2 s.e. (over seeds)"
+    runs = _runs(summary)
+    if ("one", 6) not in runs:
+        return _missing("one_6dof_every_cell", thesis, rule, [("one", 6)])
+    ex = runs[("one", 6)]["extra"]
+    mean = np.asarray(ex["grid_return_mean"], np.float64)
+    sem = np.asarray(ex["grid_return_sem"], np.float64)
+    pd = np.asarray(summary["pd_alone"]["grid_return_mean"], np.float64)
+    on_par = mean >= pd - SE_FACTOR * sem
+    return _result("one_6dof_every_cell", thesis, rule, "holds" if on_par.all() else "does not hold",
+                   {"cells_on_par_or_better": int(on_par.sum()), "cells": int(on_par.size),
+                    "frac_strictly_improved": float(ex["frac_cells_improved"]),
+                    "worst_relative": float((mean - pd).min())})
+
+
+def check_bad_hurts(summary) -> dict:
+    thesis = "§5.1.4: bad training partners hurt"
+    rule = "at >= 4 of 5 DOFs, bad's mean grid return < mean(one, good) by > 2 s.e."
+    runs = _runs(summary)
+    need = [(v, d) for d in PD_DOFS for v in ("bad", "one", "good")]
+    if any(k not in runs for k in need):
+        return _missing("bad_hurts", thesis, rule, [k for k in need if k not in runs])
+    numbers, n_hold = {}, 0
+    for d in PD_DOFS:
+        bad = _seed_means(runs[("bad", d)])
+        ref = np.concatenate([_seed_means(runs[("one", d)]), _seed_means(runs[("good", d)])])
+        diff = float(bad.mean() - ref.mean())
+        se = math.hypot(_se_of_mean(bad), _se_of_mean(ref))
+        v = _diff_verdict(diff, se, want_negative=True)
+        n_hold += v == "holds"
+        numbers[f"dof{d}"] = {"bad": float(bad.mean()), "one_good": float(ref.mean()), "diff": diff, "se": se,
+                              "verdict": v}
+    return _result("bad_hurts", thesis, rule, "holds" if n_hold >= 4 else "does not hold",
+                   {"dofs_holding": n_hold, **numbers})
+
+
+def check_all_bimodal_in_d(summary) -> dict:
+    thesis = "§5.1.4: training over all collaborators gives bimodal returns, split along D"
+    rule = "at >= 3 of 5 DOFs: bimodality coefficient of all's 100 cell returns > 5/9 and eta2(D) > eta2(P)"
+    runs = _runs(summary)
+    need = [("all", d) for d in PD_DOFS]
+    if any(k not in runs for k in need):
+        return _missing("all_bimodal_in_D", thesis, rule, [k for k in need if k not in runs])
+    numbers, n_hold = {}, 0
+    for d in PD_DOFS:
+        grid = np.asarray(runs[("all", d)]["extra"]["grid_return_mean"], np.float64)
+        bc, e_p, e_d = bimodality_coefficient(grid), eta_squared(grid, 0), eta_squared(grid, 1)
+        ok = bool(bc > 5 / 9 and e_d > e_p)
+        n_hold += ok
+        numbers[f"dof{d}"] = {"bimodality": bc, "eta2_P": e_p, "eta2_D": e_d, "holds": ok}
+    return _result("all_bimodal_in_D", thesis, rule, "holds" if n_hold >= 3 else "does not hold",
+                   {"dofs_holding": n_hold, **numbers})
+
+
+def check_robot_robot_worse(summary) -> dict:
+    thesis = "§5.1.5: one agent driving both arms (robot-robot) is worse than one 5-DOF robot alone"
+    rule = "robot_robot return < none@5 return alone (human still) by > 2 s.e."
+    runs = _runs(summary)
+    need = [("robot_robot", 5), ("none", 5)]
+    if any(k not in runs for k in need):
+        return _missing("robot_robot_worse", thesis, rule, [k for k in need if k not in runs])
+    rr, alone = _alone_seed_means(runs[("robot_robot", 5)]), _alone_seed_means(runs[("none", 5)])
+    diff = float(rr.mean() - alone.mean())
+    se = math.hypot(_se_of_mean(rr), _se_of_mean(alone))
+    return _result("robot_robot_worse", thesis, rule, _diff_verdict(diff, se, want_negative=True),
+                   {"robot_robot": float(rr.mean()), "none@5_alone": float(alone.mean()), "diff": diff, "se": se})
+
+
+def check_more_info_no_gain(summary) -> dict:
+    thesis = "§5.1.6: more information (the human's sensors) brings no major gain"
+    rule = "more_info@5 mean grid return - good@5 < 5 % of good@5"
+    runs = _runs(summary)
+    need = [("more_info", 5), ("good", 5)]
+    if any(k not in runs for k in need):
+        return _missing("more_info_no_gain", thesis, rule, [k for k in need if k not in runs])
+    mi, good = _seed_means(runs[("more_info", 5)]), _seed_means(runs[("good", 5)])
+    diff = float(mi.mean() - good.mean())
+    return _result("more_info_no_gain", thesis, rule, "holds" if diff < 0.05 * abs(good.mean()) else "does not hold",
+                   {"more_info": float(mi.mean()), "good": float(good.mean()), "diff": diff,
+                    "se": math.hypot(_se_of_mean(mi), _se_of_mean(good))})
+
+
+CHECKS = (check_robot_alone, check_one_dof_trend, check_one_6dof_every_cell, check_bad_hurts,
+          check_all_bimodal_in_d, check_robot_robot_worse, check_more_info_no_gain)
+
+
+def check_claims(summary) -> list[dict]:
+    """Every claim's verdict and numbers, in the thesis's order."""
+    return [check(summary) for check in CHECKS]
