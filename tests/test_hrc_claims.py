@@ -120,3 +120,20 @@ def test_missing_groups_are_reported_not_run_and_the_page_renders():
     assert "| one | 2 | 3 | 205.0 ± 0.6 |" in page and "100 %" in page
     assert "![heatmaps one](hrc_plots/heatmaps_one.png)" in page
     assert page.count("**not run**") == len(claims.CHECKS)
+
+
+def test_report_script_copies_summary_and_plots(tmp_path):
+    import json
+
+    from scripts.hrc_report import main
+
+    src = tmp_path / "suite"
+    (src / "plots").mkdir(parents=True)
+    (src / "plots" / "heatmaps_none.png").write_bytes(b"png")
+    (src / "hrc.json").write_text(json.dumps(summary([run("none", 2, seeds_of(0))])))
+    assert main([str(src), "--results", str(tmp_path / "out"), "--note", "Command: x."]) == 0
+    page = (tmp_path / "out" / "hrc.md").read_text()
+    assert page.startswith("# Seed 003") and "Command: x." in page
+    assert (tmp_path / "out" / "hrc_plots" / "heatmaps_none.png").read_bytes() == b"png"
+    with pytest.raises(SystemExit, match="no such file"):
+        main([str(tmp_path / "nowhere")])
