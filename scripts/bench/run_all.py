@@ -120,20 +120,33 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "docs/results/benchmarks.json"))
     ap.add_argument("--collect-only", action="store_true")
     ap.add_argument("--bandwidth-only", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--only", nargs="*", help="workload raw names to run (default: all)")
+    ap.add_argument("--only", nargs="*", help="workload raw names to run, in this order (default: all)")
+    ap.add_argument("--budget", type=int, default=0, help="seconds for all workloads together (0: no limit)")
+    ap.add_argument("--ppo-steps", type=int, default=0, help="ppo_vs_brax --total-steps (0: the default)")
     args = ap.parse_args()
     raw = Path(args.raw)
     raw.mkdir(parents=True, exist_ok=True)
     if args.bandwidth_only:  # the subprocess form: --out is the raw file
         return measure_bandwidth(Path(args.out))
+    if args.only:
+        unknown = sorted(set(args.only) - set(WORKLOADS))
+        if unknown:
+            ap.error(f"--only: unknown workload(s) {', '.join(unknown)}; allowed: {', '.join(WORKLOADS)}")
     if not args.collect_only:
-        for name, (cmd, limit) in WORKLOADS.items():
-            if args.only and name not in args.only:
-                continue
+        t_start = time.time()
+        for name in args.only or list(WORKLOADS):  # in the order given: the most wanted first
+            cmd, limit = WORKLOADS[name]
+            if name == "ppo_vs_brax.json" and args.ppo_steps:
+                cmd = [*cmd[:-1], str(args.ppo_steps)]
+            if args.budget:  # a device call's time limit: never start what cannot finish in it
+                limit = min(limit, int(args.budget - (time.time() - t_start)))
+                if limit < 30:
+                    print(f"[{name}] skipped: {limit} s left of --budget {args.budget}", flush=True)
+                    continue
             t0 = time.time()
             res = subprocess.run(["timeout", str(limit), sys.executable, *cmd, "--out", str(raw / name)] +
                                  (["--raw", str(raw)] if name == "bandwidth.json" else []), cwd=ROOT)
-            print(f"[{name}] rc={res.returncode} {time.time() - t0:.0f}s", flush=True)
+            print(f"[{name}] rc={res.returncode} {time.time() - t0:.0f}s (limit {limit} s)", flush=True)
     out = Path(args.out)
     old = json.loads(out.read_text()) if out.exists() else {}
     from jaxrl_hrc.atomic import atomic_write_json

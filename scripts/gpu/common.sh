@@ -9,16 +9,22 @@ left() { echo $(( LIMIT - ($(date +%s) - T0) )); }
 mkdir -p /tmp/site
 if [ -f .site/siteX.tar.xz ]; then     # experiments: carry .site (pyarrow included, no brax)
   tar xJf .site/siteX.tar.xz -C /tmp/site || { echo "bundle unpack failed"; exit 1; }
+  if [ -f .site/benchX.tar.xz ]; then  # the benchmark peers (brax, gymnax), when carried too
+    tar xJf .site/benchX.tar.xz -C /tmp/site || { echo "peer bundle unpack failed"; exit 1; }
+  fi
 else                                   # benchmarks: carry .whl_a (brax, gymnax; no pyarrow)
   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site .whl_a/*.whl || exit 1
 fi
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1 JAXRL_HRC_CACHE=$PWD/.cache_demos TQDM_DISABLE=1 \
        XLA_PYTHON_CLIENT_PREALLOCATE=false
 R=/tmp/r; mkdir -p $R/logs
-# a later call continues an earlier one: carry .resume (the unpacked r/ of the last call's parts);
-# the HRC suite resumes from its checkpoints and skips finished evaluations
-if [ -d .resume/r/hrc ]; then cp -r .resume/r/hrc $R/hrc; echo "resumed hrc from .resume" >> $R/jobs.txt; fi
-{ nvidia-smi -L; nproc; lscpu | grep -E "Model name|^CPU\(s\)"; } > $R/machine.txt 2>&1
+# a later call continues an earlier one: carry .resume (made by scripts/gpu/make_resume.sh from the
+# last call's parts: compressed, without the checkpoints of finished groups); the HRC suite resumes
+# from its checkpoints and skips finished stages; the new parts hold both calls' results
+if ls .resume/r.tar.xz.* >/dev/null 2>&1; then
+  cat .resume/r.tar.xz.* | tar xJf - -C /tmp && mv $R/logs $R/logs_prev_$T0 && mkdir -p $R/logs && echo "resumed from .resume ($(du -sh .resume | cut -f1))" >> $R/jobs.txt
+fi
+{ nvidia-smi -L; nproc; lscpu | grep -E "Model name|^CPU\(s\)"; } >> $R/machine.txt 2>&1
 CPU_XLA=""  # taskset to one core is enough (measured faster than the single-thread XLA flags)
 job() {  # [NICE=n] [GPU_XLA=flags] job NAME CORES PLATFORM(cpu|cuda) CMD...  (runs in the background)
   local name=$1 cores=$2 plat=$3; shift 3
@@ -28,7 +34,7 @@ job() {  # [NICE=n] [GPU_XLA=flags] job NAME CORES PLATFORM(cpu|cuda) CMD...  (r
     echo "$name rc=$rc start_s=$((s - T0)) wall_s=$(( $(date +%s) - s )) platform=$plat cores=$cores" >> $R/jobs.txt ) &
 }
 pack() {  # everything under $R but the tabular checkpoints (GBs), xz-compressed, in <= 15 MiB parts
-  # (the HRC suite's PPO checkpoints are a few MB and let a later call resume it)
+  # (the HRC suite's PPO checkpoints, about 6 MB compressed per group, let a later call resume it)
   (cd /tmp && tar cf - --exclude='r/swimmer6/*/checkpoints' --exclude='r/gen_sw3/*/checkpoints' r | xz -T0 -6 > /tmp/r.tar.xz) && split -b 15M -d /tmp/r.tar.xz "$OUT/r.tar.xz."
   ls -la "$OUT"
 }

@@ -3,15 +3,24 @@
 # (MJX, flax, optax, gymnasium, yaml, tqdm, ... from .whl_a, plus a pyarrow reduced to its
 # Parquet core), unpacked and xz-compressed so it fits the device tool's 64 MiB carry limit.
 # Needs the wheels of ../shared/gpu/fetch_wheels.sh in .whl_a/ and pyarrow's in .whl_b/.
+# Also builds .site/benchX.tar.xz: the benchmark peers' packages (brax + orbax/tensorstore, gymnax,
+# jaxopt, ...; no uvloop, which orbax imports only if present; PIL and matplotlib, which brax and
+# gymnax import, come with the GPU image), to unpack on top (17 MB).
 # Usage: scripts/gpu/make_bundle.sh [OUTPUT]   (default .site/siteX.tar.xz)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 DEST=$(realpath -m "${1:-.site/siteX.tar.xz}")
+mkdir -p "$(dirname "$DEST")"
 S=$(mktemp -d)
 python3 -m pip install -q --no-index --no-deps --no-compile --target "$S" --python-version 3.12 \
   --implementation cp --abi cp312 --abi abi3 --abi none --only-binary=:all: \
   $(for p in manylinux_2_28 manylinux2014 manylinux_2_17 manylinux_2_27 manylinux2010 manylinux1 manylinux_2_5 manylinux_2_12; do echo --platform ${p}_x86_64; done) \
   .whl_a/*.whl .whl_b/pyarrow-*.whl
+PEERS="tensorstore* orbax* brax* jaxopt* ml_collections* flask* gymnax* simplejson* humanize* aiofiles* nest_asyncio*"
+B=$(mktemp -d)
+(cd "$S" && mv $PEERS "$B"/ && rm -rf uvloop*)
+(cd "$B" && find . -name __pycache__ -prune -exec rm -rf {} + ; find . -type d \( -name tests -o -name test \) -prune -exec rm -rf {} +)
+tar cf - -C "$B" . | xz -T0 -6 > "$(dirname "$DEST")/benchX.tar.xz"; rm -rf "$B"
 cd "$S"
 # brax's PPO (and so orbax, tensorstore) is only needed by the benchmark call, which carries .whl_a
 rm -rf tensorstore* orbax* uvloop* brax* jaxopt* ml_collections* flask* gymnax* simplejson* humanize* aiofiles* nest_asyncio* bin
