@@ -13,7 +13,7 @@ CONFIGS = sorted((ROOT / "configs").glob("*.yaml")) + sorted((ROOT / "configs" /
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: str(p.relative_to(ROOT)))
 def test_config_validates(path):
-    if path.stem == "hrc_suite":
+    if path.stem.startswith("hrc_suite"):
         load_suite(path)
     else:
         cfg = load_config(path)
@@ -21,6 +21,7 @@ def test_config_validates(path):
 
 
 def test_every_full_config_has_a_quick_twin():
-    full = {p.name for p in (ROOT / "configs").glob("*.yaml")}
+    # a reduced-size stand-in of the HRC suite (hrc_suite_250k.yaml) shares hrc_suite.yaml's twin
+    full = {p.name for p in (ROOT / "configs").glob("*.yaml") if not p.stem.startswith("hrc_suite_")}
     quick = {p.name for p in (ROOT / "configs" / "quick").glob("*.yaml")}
     assert full <= quick, sorted(full - quick)
