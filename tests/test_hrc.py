@@ -179,6 +179,10 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     again = run_suite(cfg, tmp_path, show_progress=False)
     assert "train_dof2: finished earlier, skipped" in capsys.readouterr().out
     assert again["runs"] == summary["runs"]
+    # the stage times are those of the run that did the work, not of the rerun that skipped it
+    assert set(summary["stages_s"]) == {"pd_alone", "train_dof2", "eval_dof2"}
+    assert all(t > 0 for t in summary["stages_s"].values())
+    assert again["stages_s"] == summary["stages_s"] and "train_dof2" not in again["this_run_s"]
     assert policy_from_carry  # exported API used by final_policies
     # assemble only (e.g. on a CPU after a GPU run): a group without results is listed, not trained
     import shutil

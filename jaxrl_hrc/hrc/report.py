@@ -38,6 +38,8 @@ def _numbers(d, nd=3) -> str:
         if isinstance(v, dict):
             parts.append(f"{k}: " + ", ".join(f"{kk} {_fmt(vv, nd) if isinstance(vv, float) else vv}"
                                                for kk, vv in v.items()))
+        elif isinstance(v, list):
+            parts.append(f"{k} {', '.join(map(str, v))}")
         else:
             parts.append(f"{k} {_fmt(v, nd) if isinstance(v, float) else v}")
     return "; ".join(parts)
@@ -55,7 +57,7 @@ def render(summary, title: str, intro: list[str], plots_rel: str | None = None) 
     pd = np.asarray(summary["pd_alone"]["grid_return_mean"], np.float64)
     lines = [f"# {title}", "", *intro, "",
              f"Device (training): {summary.get('device')}. Stage wall times (s): "
-             + ", ".join(f"{k} {v:.0f}" for k, v in summary.get("stages_s", {}).items()) + ".", "",
+             + ", ".join(f"{k} {_fmt(v, 0)}" for k, v in summary.get("stages_s", {}).items()) + ".", "",
              f"PD alone over the {pd.shape[0]} × {pd.shape[1]} grid: mean {pd.mean():.1f}, min {pd.min():.1f}, "
              f"max {pd.max():.1f} ({summary['pd_alone']['trials_per_cell']} trials per cell, "
              f"v = {summary['pd_alone']['v_rad_per_s']} rad/s).", ""]

@@ -103,20 +103,40 @@ def _pd_alone(cfg: SuiteConfig, out: Path):
     path = out / "eval" / "pd_alone.npz"
     p_values, d_values, cells = _cells(cfg)
     if not path.exists():
+        t0 = time.perf_counter()
         env, params = envs_mjx.make("BallTable", dof=2, collaborator="pd")
         e = cfg.eval
         ret = grid_eval.pd_alone(env, params, cells[:-1], e["v"], e["trials"], e["seed"])
-        _save_npz(path, returns=ret.reshape(e["n_p"], e["n_d"], e["trials"]), P=p_values, D=d_values)
+        _save_npz(path, returns=ret.reshape(e["n_p"], e["n_d"], e["trials"]), P=p_values, D=d_values,
+                  wall_s=time.perf_counter() - t0)
     with np.load(path) as z:
         return z["returns"]
 
 
+def _work_times(out: Path, groups) -> dict:
+    """Seconds each finished stage took when it ran (in whichever process or call ran it), read
+    from its results: training from the sweep's summary.json, evaluations from their .npz."""
+    times = {}
+    for name, path in [("pd_alone", out / "eval" / "pd_alone.npz")] + [
+            (f"eval_{g}", out / "eval" / f"{g}.npz") for g in groups]:
+        if path.exists():
+            with np.load(path) as z:
+                if "wall_s" in z:
+                    times[name] = round(float(z["wall_s"]), 2)
+    for g in groups:
+        summary = out / "train" / g / "summary.json"
+        if summary.exists():
+            times[f"train_{g}"] = json.loads(summary.read_text()).get("wall_s")
+    return times
+
+
 def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path):
     if not path.exists():
+        t0 = time.perf_counter()
         policies, env, params = final_policies(exp, train_dir)
         e = cfg.eval
         ret = grid_eval.evaluate_cells(env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"])
-        _save_npz(path, returns=ret)
+        _save_npz(path, returns=ret, wall_s=time.perf_counter() - t0)
     with np.load(path) as z:
         return z["returns"]
 
@@ -178,7 +198,9 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_on
         "pd_alone": {"P": np.round(p_values, 4).tolist(), "D": np.round(d_values, 4).tolist(),
                      "grid_return_mean": np.round(pd_grid, 3).tolist(), "trials_per_cell": cfg.eval["trials"],
                      "v_rad_per_s": cfg.eval["v"]},
-        "stages_s": stages, "config": cfg.resolved(), "missing_groups": missing,
+        # stages_s: what each stage took when it did its work; this_run_s: this call (0 = done before)
+        "stages_s": _work_times(out, groups), "this_run_s": stages, "config": cfg.resolved(),
+        "missing_groups": missing,
     }
     if cfg.run["plots"]:
         from jaxrl_hrc.hrc import plots
