@@ -27,6 +27,24 @@ from jaxrl_hrc.atomic import atomic_write_json
 from jaxrl_hrc.results import _mean_sem, read_parquet, write_parquet
 
 
+def _pooled_extras(rs: list[dict]) -> dict:
+    """The other per-run figures (e.g. IDRRL's stage-switch means): seed-weighted means of the
+    numbers and equal-length number lists every folder has; anything else is dropped."""
+    w = np.asarray([r["n_seeds"] for r in rs], np.float64)
+    out = {}
+    for k, v in rs[0]["extra"].items():
+        vals = [r["extra"].get(k) for r in rs]
+        try:
+            arr = np.asarray(vals, np.float64)
+        except (TypeError, ValueError):
+            continue
+        if k in ("source", "wall_s") or arr.shape[0] != len(rs):
+            continue
+        mean = np.tensordot(w / w.sum(), arr, axes=1)
+        out[k] = mean.tolist() if mean.ndim else float(mean)
+    return out
+
+
 def pool_runs(runs: list[dict], eval_tbl, metrics_tbl, final_window: int) -> list[dict]:
     """Pool run entries of the same (variant, env, point figures) from several folders.
 
@@ -65,7 +83,7 @@ def pool_runs(runs: list[dict], eval_tbl, metrics_tbl, final_window: int) -> lis
             fig["final_train"].append(np.mean(rets[-final_window:]) if rets else np.nan)
         f_mean, f_sem = _mean_sem(fig["final"])
         a_mean, a_sem = _mean_sem(fig["auc"])
-        extra = {k: v for k, v in rs[0]["extra"].items() if k not in ("source", "wall_s")}
+        extra = _pooled_extras(rs)
         extra.update(initial_return_mean=_mean_sem(fig["initial"])[0],
                      final_train_return_mean=_mean_sem(fig["final_train"])[0],
                      n_nan_flagged=sum(r["extra"].get("n_nan_flagged", 0) for r in rs),

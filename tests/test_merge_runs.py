@@ -21,9 +21,10 @@ def tables(seeds, evals, episodes):
     return pa.table(ev), pa.table(mt)
 
 
-def run(n, src):
+def run(n, src, switch=(1.0, 2.0)):
     return {"variant": "q", "env": "Swimmer6", "n_seeds": n, "final_return_mean": 0.0, "final_return_sem": 0.0,
-            "auc_mean": 0.0, "auc_sem": 0.0, "extra": {"n_nan_flagged": 0, "source": src, "wall_s": 1.0}}
+            "auc_mean": 0.0, "auc_sem": 0.0, "extra": {"n_nan_flagged": 0, "source": src, "wall_s": 1.0,
+                                                       "stage_switch_step_mean": list(switch), "note": src}}
 
 
 def test_pooled_figures_equal_the_per_seed_figures_of_all_seeds():
@@ -31,7 +32,7 @@ def test_pooled_figures_equal_the_per_seed_figures_of_all_seeds():
     evals, episodes = rng.normal(size=(4, 3)), rng.normal(size=(4, 6))
     ev, mt = tables([0, 1, 5, 6], evals, episodes)
     other = {"variant": "idrrl", "env": "Swimmer6", "n_seeds": 2, "extra": {}}
-    pooled = pool_runs([run(2, "a"), run(2, "b"), other], ev, mt, final_window=2)
+    pooled = pool_runs([run(1, "a", (1.0, 2.0)), run(3, "b", (5.0, 6.0)), other], ev, mt, final_window=2)
     assert pooled[1] is other
     p = pooled[0]
     ref = per_seed_figures({"episode_return": episodes, "n_episodes": np.full(4, 6),
@@ -42,6 +43,8 @@ def test_pooled_figures_equal_the_per_seed_figures_of_all_seeds():
     assert p["auc_mean"] == pytest.approx(ref["auc"].mean())
     assert p["extra"]["final_train_return_mean"] == pytest.approx(ref["final_train"].mean())
     assert p["extra"]["initial_return_mean"] == pytest.approx(ref["initial_eval"].mean())
+    assert p["extra"]["stage_switch_step_mean"] == pytest.approx([4.0, 5.0])  # seed-weighted (1 and 3 seeds)
+    assert "note" not in p["extra"]  # not a number: dropped
 
 
 def test_folders_sharing_seeds_are_refused():
