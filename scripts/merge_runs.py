@@ -29,16 +29,19 @@ from jaxrl_hrc.results import _mean_sem, read_parquet, write_parquet
 
 def _pooled_extras(rs: list[dict]) -> dict:
     """The other per-run figures (e.g. IDRRL's stage-switch means): seed-weighted means of the
-    numbers and equal-length number lists every folder has; anything else is dropped."""
+    numbers and equal-length number lists every folder has, values equal in every folder kept
+    as they are; anything else is dropped."""
     w = np.asarray([r["n_seeds"] for r in rs], np.float64)
     out = {}
     for k, v in rs[0]["extra"].items():
         vals = [r["extra"].get(k) for r in rs]
+        if k in ("source", "wall_s"):
+            continue
         try:
             arr = np.asarray(vals, np.float64)
         except (TypeError, ValueError):
-            continue
-        if k in ("source", "wall_s") or arr.shape[0] != len(rs):
+            if all(x == vals[0] for x in vals):  # the same text everywhere (e.g. the device)
+                out[k] = vals[0]
             continue
         mean = np.tensordot(w / w.sum(), arr, axes=1)
         out[k] = mean.tolist() if mean.ndim else float(mean)

@@ -24,7 +24,8 @@ def tables(seeds, evals, episodes):
 def run(n, src, switch=(1.0, 2.0)):
     return {"variant": "q", "env": "Swimmer6", "n_seeds": n, "final_return_mean": 0.0, "final_return_sem": 0.0,
             "auc_mean": 0.0, "auc_sem": 0.0, "extra": {"n_nan_flagged": 0, "source": src, "wall_s": 1.0,
-                                                       "stage_switch_step_mean": list(switch), "note": src}}
+                                                       "stage_switch_step_mean": list(switch), "note": src,
+                                                       "device": "cpu"}}
 
 
 def test_pooled_figures_equal_the_per_seed_figures_of_all_seeds():
@@ -44,7 +45,7 @@ def test_pooled_figures_equal_the_per_seed_figures_of_all_seeds():
     assert p["extra"]["final_train_return_mean"] == pytest.approx(ref["final_train"].mean())
     assert p["extra"]["initial_return_mean"] == pytest.approx(ref["initial_eval"].mean())
     assert p["extra"]["stage_switch_step_mean"] == pytest.approx([4.0, 5.0])  # seed-weighted (1 and 3 seeds)
-    assert "note" not in p["extra"]  # not a number: dropped
+    assert "note" not in p["extra"] and p["extra"]["device"] == "cpu"  # differing text dropped, equal kept
 
 
 def test_folders_sharing_seeds_are_refused():
