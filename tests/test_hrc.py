@@ -13,7 +13,6 @@ from jaxrl_hrc.hrc.suite import run_suite
 from jaxrl_hrc.hrc.suite_config import load_suite, parse_suite
 from jaxrl_hrc.hrc.summary import relative_figures, split_returns
 from jaxrl_hrc.ppo import networks as nets
-from jaxrl_hrc.ppo import policy_from_carry
 from jaxrl_hrc.ppo.normalize import obs_norm_init
 from jaxrl_hrc.ppo.policy import PolicyParams, act
 from jaxrl_hrc.schema import ConfigError
@@ -183,7 +182,6 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     assert set(summary["stages_s"]) == {"pd_alone", "train_dof2", "eval_dof2"}
     assert all(t > 0 for t in summary["stages_s"].values())
     assert again["stages_s"] == summary["stages_s"] and "train_dof2" not in again["this_run_s"]
-    assert policy_from_carry  # exported API used by final_policies
     # assemble only (e.g. on a CPU after a GPU run): a group without results is listed, not trained
     import shutil
 

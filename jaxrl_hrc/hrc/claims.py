@@ -33,6 +33,8 @@ import math
 
 import numpy as np
 
+from jaxrl_hrc.results import _mean_sem
+
 PD_DOFS = (2, 3, 4, 5, 6)
 SE_FACTOR = 2.0
 
@@ -60,9 +62,16 @@ def _seed_means(run) -> np.ndarray:
     return np.asarray(run["extra"]["seed_grid_return_mean"], np.float64)
 
 
-def _se_of_mean(x) -> float:
-    x = np.asarray(x, np.float64)
-    return float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else 0.0
+def _mean_diff(a, b) -> tuple[float, float]:
+    """mean(a) - mean(b) and its standard error (independent seeds)."""
+    return float(np.mean(a) - np.mean(b)), math.hypot(_mean_sem(a)[1], _mean_sem(b)[1])
+
+
+def _lookup(summary, claim, thesis, rule, need):
+    """(runs by (variant, DOF), None) or (None, the 'not run' result naming what is missing)."""
+    runs = _runs(summary)
+    missing = [k for k in need if k not in runs]
+    return (None, _missing(claim, thesis, rule, missing)) if missing else (runs, None)
 
 
 def _alone_seed_means(run) -> np.ndarray:
@@ -110,10 +119,9 @@ def eta_squared(grid, axis: int) -> float:
 def check_robot_alone(summary) -> dict:
     thesis = "§5.1.3: the robot alone at 4-5 DOF matches or beats the best PD alone"
     rule = "none@4 and none@5 return alone (human still) >= 0.98 x best PD-alone cell"
-    runs = _runs(summary)
-    need = [("none", 4), ("none", 5)]
-    if any(k not in runs for k in need):
-        return _missing("robot_alone", thesis, rule, [k for k in need if k not in runs])
+    runs, missing = _lookup(summary, "robot_alone", thesis, rule, [("none", 4), ("none", 5)])
+    if missing:
+        return missing
     best = float(np.max(summary["pd_alone"]["grid_return_mean"]))
     alone = {d: runs[("none", d)]["extra"]["alone_return_mean"] for d in (4, 5)}
     ok = all(a >= 0.98 * best for a in alone.values())
@@ -124,11 +132,10 @@ def check_robot_alone(summary) -> dict:
 def check_one_dof_trend(summary) -> dict:
     thesis = "§5.1.4: trained with one good collaborator, higher DOF does better"
     rule = "Spearman rho(DOF, mean grid return of `one`) >= 0.8 over DOF 2-6"
-    runs = _runs(summary)
-    need = [("one", d) for d in PD_DOFS]
-    if any(k not in runs for k in need):
-        return _missing("one_dof_trend", thesis, rule, [k for k in need if k not in runs])
-    means = [runs[k]["final_return_mean"] for k in need]
+    runs, missing = _lookup(summary, "one_dof_trend", thesis, rule, [("one", d) for d in PD_DOFS])
+    if missing:
+        return missing
+    means = [runs[k]["final_return_mean"] for k in [("one", d) for d in PD_DOFS]]
     rho = spearman(PD_DOFS, means)
     return _result("one_dof_trend", thesis, rule, "holds" if rho >= 0.8 else "does not hold",
                    {"rho": rho, **{f"one@{d}": m for d, m in zip(PD_DOFS, means)}})
@@ -137,9 +144,9 @@ def check_one_dof_trend(summary) -> dict:
 def check_one_6dof_every_cell(summary) -> dict:
     thesis = "§5.1.4: trained with one good collaborator, 6 DOF is on par with or better than PD alone in every cell"
     rule = "every cell of one@6: seed-mean return >= PD alone - 2 s.e. (over seeds)"
-    runs = _runs(summary)
-    if ("one", 6) not in runs:
-        return _missing("one_6dof_every_cell", thesis, rule, [("one", 6)])
+    runs, missing = _lookup(summary, "one_6dof_every_cell", thesis, rule, [("one", 6)])
+    if missing:
+        return missing
     ex = runs[("one", 6)]["extra"]
     mean = np.asarray(ex["grid_return_mean"], np.float64)
     sem = np.asarray(ex["grid_return_sem"], np.float64)
@@ -154,16 +161,15 @@ def check_one_6dof_every_cell(summary) -> dict:
 def check_bad_hurts(summary) -> dict:
     thesis = "§5.1.4: bad training partners hurt"
     rule = "at >= 4 of 5 DOFs, bad's mean grid return < mean(one, good) by > 2 s.e."
-    runs = _runs(summary)
     need = [(v, d) for d in PD_DOFS for v in ("bad", "one", "good")]
-    if any(k not in runs for k in need):
-        return _missing("bad_hurts", thesis, rule, [k for k in need if k not in runs])
+    runs, missing = _lookup(summary, "bad_hurts", thesis, rule, need)
+    if missing:
+        return missing
     numbers, n_hold = {}, 0
     for d in PD_DOFS:
         bad = _seed_means(runs[("bad", d)])
         ref = np.concatenate([_seed_means(runs[("one", d)]), _seed_means(runs[("good", d)])])
-        diff = float(bad.mean() - ref.mean())
-        se = math.hypot(_se_of_mean(bad), _se_of_mean(ref))
+        diff, se = _mean_diff(bad, ref)
         v = _diff_verdict(diff, se, want_negative=True)
         n_hold += v == "holds"
         numbers[f"dof{d}"] = {"bad": float(bad.mean()), "one_good": float(ref.mean()), "diff": diff, "se": se,
@@ -175,10 +181,9 @@ def check_bad_hurts(summary) -> dict:
 def check_all_bimodal_in_d(summary) -> dict:
     thesis = "§5.1.4: training over all collaborators gives bimodal returns, split along D"
     rule = "at >= 3 of 5 DOFs: bimodality coefficient of all's 100 cell returns > 5/9 and eta2(D) > eta2(P)"
-    runs = _runs(summary)
-    need = [("all", d) for d in PD_DOFS]
-    if any(k not in runs for k in need):
-        return _missing("all_bimodal_in_D", thesis, rule, [k for k in need if k not in runs])
+    runs, missing = _lookup(summary, "all_bimodal_in_D", thesis, rule, [("all", d) for d in PD_DOFS])
+    if missing:
+        return missing
     numbers, n_hold = {}, 0
     for d in PD_DOFS:
         grid = np.asarray(runs[("all", d)]["extra"]["grid_return_mean"], np.float64)
@@ -193,13 +198,11 @@ def check_all_bimodal_in_d(summary) -> dict:
 def check_robot_robot_worse(summary) -> dict:
     thesis = "§5.1.5: one agent driving both arms (robot-robot) is worse than one 5-DOF robot alone"
     rule = "robot_robot return < none@5 return alone (human still) by > 2 s.e."
-    runs = _runs(summary)
-    need = [("robot_robot", 5), ("none", 5)]
-    if any(k not in runs for k in need):
-        return _missing("robot_robot_worse", thesis, rule, [k for k in need if k not in runs])
+    runs, missing = _lookup(summary, "robot_robot_worse", thesis, rule, [("robot_robot", 5), ("none", 5)])
+    if missing:
+        return missing
     rr, alone = _alone_seed_means(runs[("robot_robot", 5)]), _alone_seed_means(runs[("none", 5)])
-    diff = float(rr.mean() - alone.mean())
-    se = math.hypot(_se_of_mean(rr), _se_of_mean(alone))
+    diff, se = _mean_diff(rr, alone)
     return _result("robot_robot_worse", thesis, rule, _diff_verdict(diff, se, want_negative=True),
                    {"robot_robot": float(rr.mean()), "none@5_alone": float(alone.mean()), "diff": diff, "se": se})
 
@@ -207,15 +210,13 @@ def check_robot_robot_worse(summary) -> dict:
 def check_more_info_no_gain(summary) -> dict:
     thesis = "§5.1.6: more information (the human's sensors) brings no major gain"
     rule = "more_info@5 mean grid return - good@5 < 5 % of good@5"
-    runs = _runs(summary)
-    need = [("more_info", 5), ("good", 5)]
-    if any(k not in runs for k in need):
-        return _missing("more_info_no_gain", thesis, rule, [k for k in need if k not in runs])
+    runs, missing = _lookup(summary, "more_info_no_gain", thesis, rule, [("more_info", 5), ("good", 5)])
+    if missing:
+        return missing
     mi, good = _seed_means(runs[("more_info", 5)]), _seed_means(runs[("good", 5)])
-    diff = float(mi.mean() - good.mean())
+    diff, se = _mean_diff(mi, good)
     return _result("more_info_no_gain", thesis, rule, "holds" if diff < 0.05 * abs(good.mean()) else "does not hold",
-                   {"more_info": float(mi.mean()), "good": float(good.mean()), "diff": diff,
-                    "se": math.hypot(_se_of_mean(mi), _se_of_mean(good))})
+                   {"more_info": float(mi.mean()), "good": float(good.mean()), "diff": diff, "se": se})
 
 
 CHECKS = (check_robot_alone, check_one_dof_trend, check_one_6dof_every_cell, check_bad_hurts,

@@ -137,7 +137,8 @@ def main():
         for name in args.only or list(WORKLOADS):  # in the order given: the most wanted first
             cmd, limit = WORKLOADS[name]
             if name == "ppo_vs_brax.json" and args.ppo_steps:
-                cmd = [*cmd[:-1], str(args.ppo_steps)]
+                i = cmd.index("--total-steps")
+                cmd = [*cmd[: i + 1], str(args.ppo_steps), *cmd[i + 2:]]
             if args.budget:  # a device call's time limit: never start what cannot finish in it
                 limit = min(limit, int(args.budget - (time.time() - t_start)))
                 if limit < 30:
