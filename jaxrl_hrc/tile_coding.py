@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -141,25 +142,40 @@ class TileCoder:
 
     def active_tiles(self, x):
         """Indices int32[n_active] into a table of ``n_features`` (group-major, then tiling)."""
-        coords = self.coordinates(x)
-        T = self.n_tilings
-        out, start = [], 0
-        for gi, (group, size) in enumerate(zip(self.groups, self.slots_per_block)):
-            c = coords[:, list(group)]  # [T, len(group)]
-            block = jnp.arange(T, dtype=jnp.int32)
-            if self.hashed:
-                seeds = (gi * T + block).astype(jnp.uint32)
-                h = murmur3_32(c.astype(jnp.uint32), seeds)
-                local = (h % jnp.uint32(size)).astype(jnp.int32)
-            else:
-                shift = self._displacement()[:, list(group)] // T  # k_{t,i}
-                d = c - jnp.asarray(shift, jnp.int32)
-                radix = [self.tiles_per_dim[i] + 1 for i in group]
-                strides = np.cumprod([1] + radix[:-1])  # first dim fastest
-                local = jnp.sum(d * jnp.asarray(strides, jnp.int32), axis=-1)
-            out.append(start + block * size + local)
-            start += T * size
+        x = jnp.asarray(x)
+        out = [self.group_tiles([x[..., i] for i in group], gi) for gi, group in enumerate(self.groups)]
         return jnp.concatenate(out) if len(out) > 1 else out[0]
+
+    def group_tiles(self, columns, gi: int = 0):
+        """Indices int32[..., T] of group ``gi``'s tilings from its variables' ``columns``.
+
+        ``columns``: one array [...] per variable of the group (any common shape), so a
+        kernel can tile a batch of states without a trailing n_dims axis. The indices
+        already include the group's offset in the flat table.
+        """
+        group = self.groups[gi]
+        size = self.slots_per_block[gi]
+        T = self.n_tilings
+        first = jnp.asarray(columns[0])
+        dtype = first.dtype if jnp.issubdtype(first.dtype, jnp.floating) else jnp.zeros(()).dtype
+        block = jax.lax.broadcasted_iota(jnp.int32, first.shape + (T,), first.ndim)
+        coords = []
+        for j, (i, x) in enumerate(zip(group, columns)):
+            lo, hi = np.asarray(self.low[i], dtype), np.asarray(self.high[i], dtype)
+            f = (jnp.clip(jnp.asarray(x, dtype), lo, hi) - lo) / (hi - lo) * np.asarray(self.tiles_per_dim[i], dtype)
+            q = jnp.floor(f * np.asarray(T, dtype)).astype(jnp.int32)  # floor(f_i T)
+            coords.append((q[..., None] + block * (2 * j + 1)) // T)  # c_{t,i}, displacement t (2j+1)
+        if self.hashed:
+            seeds = (gi * T + block).astype(jnp.uint32)
+            local = (murmur3_32_words([c.astype(jnp.uint32) for c in coords], seeds) % jnp.uint32(size))
+            local = local.astype(jnp.int32)
+        else:
+            local, stride = jnp.zeros_like(block), 1
+            for j, (i, c) in enumerate(zip(group, coords)):  # mixed radix, first dim fastest
+                local = local + (c - (block * (2 * j + 1)) // T) * stride  # d = c - k_{t,i}
+                stride *= self.tiles_per_dim[i] + 1
+        start = T * sum(self.slots_per_block[:gi])
+        return start + block * size + local
 
 
 def TileCoder1D(low, high, tiles_per_dim, n_tilings, table_size=None, max_dense=2**22):
@@ -177,15 +193,20 @@ def murmur3_32(words, seed):
     ``seed``: uint32 broadcastable to ``words.shape[:-1]``. Returns uint32[...].
     Matches the reference C implementation (smhasher) for inputs of n whole words.
     """
+    return murmur3_32_words([words[..., j] for j in range(words.shape[-1])], seed)
+
+
+def murmur3_32_words(words, seed):
+    """``murmur3_32`` of a list of n uint32 arrays (the words, each of the same shape)."""
     c1, c2 = jnp.uint32(0xCC9E2D51), jnp.uint32(0x1B873593)
-    h = jnp.broadcast_to(jnp.asarray(seed, jnp.uint32), words.shape[:-1])
-    for j in range(words.shape[-1]):  # n is static and small: unrolled
-        k = _rotl(words[..., j].astype(jnp.uint32) * c1, 15) * c2
+    h = jnp.broadcast_to(jnp.asarray(seed, jnp.uint32), jnp.shape(words[0]))
+    for w in words:  # n is static and small: unrolled
+        k = _rotl(jnp.asarray(w).astype(jnp.uint32) * c1, 15) * c2
         h = _rotl(h ^ k, 13) * jnp.uint32(5) + jnp.uint32(0xE6546B64)
-    h = h ^ jnp.uint32(4 * words.shape[-1])
-    h = (h ^ (h >> 16)) * jnp.uint32(0x85EBCA6B)
-    h = (h ^ (h >> 13)) * jnp.uint32(0xC2B2AE35)
-    return h ^ (h >> 16)
+    h = h ^ jnp.uint32(4 * len(words))
+    h = (h ^ (h >> jnp.uint32(16))) * jnp.uint32(0x85EBCA6B)
+    h = (h ^ (h >> jnp.uint32(13))) * jnp.uint32(0xC2B2AE35)
+    return h ^ (h >> jnp.uint32(16))
 
 
 def hash_collision_rate(coder: TileCoder, points) -> dict:
@@ -197,7 +218,6 @@ def hash_collision_rate(coder: TileCoder, points) -> dict:
     fraction of distinct tiles that collide, and what an ideal uniform hash would give
     (1 - (1 - 1/m)^(n - 1) per block, averaged over tiles). Host-side diagnostic.
     """
-    import jax
 
     points = jnp.asarray(points)
     coords = np.asarray(jax.vmap(coder.coordinates)(points))  # [N, T, d]

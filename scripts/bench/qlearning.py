@@ -8,6 +8,10 @@ once to warm up, then timed on the next ``--repeats`` calls (best and median kep
   PYTHONPATH=. python3 scripts/bench/qlearning.py --out bench.json          # GPU sizes
   PYTHONPATH=. python3 scripts/bench/qlearning.py --out bench.json --small  # CPU sizes
 
+On a GPU the same run also times ``jaxrl_hrc.qlearning_fused`` (rows with ``impl`` =
+"fused_pallas": many steps per Triton kernel, hashed tables, ``--fused-configs`` block
+sizes and warps) next to the XLA ``lax.scan`` rows (``impl`` = "xla_scan").
+
 Memory: tables per seed = n_features × n_actions × itemsize (dense seed-000 tiling of
 MC3D: 16 × 11^4 × 5 × 4 B = 4.7 MB). Seed counts whose carry would not fit in device
 memory are recorded as skipped; ``--table-sizes 4096`` (hashed) fits 16,384 seeds.
@@ -31,6 +35,7 @@ import numpy as np
 
 import envs_mjx
 from jaxrl_hrc import qlearning as ql
+from jaxrl_hrc import qlearning_fused as qf
 
 SECTOR = 32  # bytes, GPU L2/HBM access granularity
 
@@ -83,7 +88,7 @@ def bench_one(n_seeds: int, table_size: int, steps: int, repeats: int, env, para
     one = jax.eval_shape(trainer.init, jax.random.PRNGKey(0), hp, params)
     carry_bytes = tree_bytes(one)
     n_actions, itemsize = one.weights.shape[1], one.weights.dtype.itemsize
-    row = dict(n_seeds=n_seeds, table_size=table_size, hashed=coder.hashed,
+    row = dict(impl="xla_scan", n_seeds=n_seeds, table_size=table_size, hashed=coder.hashed,
                n_features=coder.n_features, n_actions=int(n_actions),
                table_bytes_per_seed=int(one.weights.size * itemsize),
                carry_bytes_per_seed=carry_bytes, steps_per_call=steps,
@@ -114,6 +119,48 @@ def bench_one(n_seeds: int, table_size: int, steps: int, repeats: int, env, para
                 episodes_per_seed=float(np.mean(np.asarray(carry.log.count))))
 
 
+def bench_fused(n_seeds: int, table_size: int, steps: int, repeats: int, env, params, block: int,
+                num_warps: int) -> dict:
+    """Agent-steps/s of the fused Pallas kernel (``jaxrl_hrc.qlearning_fused``)."""
+    row = dict(impl="fused_pallas", n_seeds=n_seeds, table_size=table_size, block=block, num_warps=num_warps,
+               steps_per_call=steps)
+    try:
+        spec = qf.make_spec(env, params, n_seeds=n_seeds, table_size=table_size, steps=steps, block=block,
+                            num_warps=num_warps)
+    except ValueError as e:
+        return dict(row, skipped=str(e))
+    row.update(hashed=spec.coder().hashed, n_features=spec.n_features, n_actions=spec.n_actions,
+               table_bytes_per_seed=spec.n_features * spec.n_actions * 4,
+               bytes_per_agent_step=qf.bytes_per_step(spec))
+    need = 1.2 * n_seeds * row["table_bytes_per_seed"]
+    if need > memory_limit():
+        return dict(row, skipped=f"needs ~{need / 2**30:.1f} GiB, limit {memory_limit() / 2**30:.1f} GiB")
+    hp = ql.resolve_hparams({})
+    carry = jax.jit(lambda k: qf.init_carry(spec, k))(jnp.arange(n_seeds, dtype=jnp.uint32) * 2654435761 + 1)
+    run = jax.jit(qf.make_fused(spec), donate_argnums=0)
+    t0 = time.perf_counter()
+    try:
+        run = run.lower(carry, hp).compile()
+    except Exception as e:  # a Triton compile failure is a result to report, not a crash
+        return dict(row, skipped=f"compile failed: {type(e).__name__}: {str(e)[:500]}")
+    compile_s = time.perf_counter() - t0
+    carry = jax.block_until_ready(run(carry, hp))  # warm-up call
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        carry = jax.block_until_ready(run(carry, hp))
+        times.append(time.perf_counter() - t0)
+    best, median = min(times), float(np.median(times))
+    rate = n_seeds * steps / best
+    n_ep = np.asarray(carry.n_episodes)
+    return dict(row, compile_s=compile_s, time_s_best=best, time_s_median=median,
+                agent_steps_per_s=rate, agent_steps_per_s_median=n_seeds * steps / median,
+                implied_GBps_logical=rate * row["bytes_per_agent_step"]["logical"] / 1e9,
+                implied_GBps_sector=rate * row["bytes_per_agent_step"]["sector"] / 1e9,
+                episodes_per_seed=float(n_ep.mean()),
+                mean_episode_return=float(np.asarray(carry.return_sum).sum() / max(int(n_ep.sum()), 1)))
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="JSON results path")
@@ -124,6 +171,10 @@ def main(argv=None):
     p.add_argument("--table-sizes", type=int, nargs="*",
                    help="0 = dense (seed 000 tiling), else hashed slots per tiling "
                         "(default: 0, plus 4096 without --small)")
+    p.add_argument("--fused-seeds", type=int, nargs="*", default=[256, 1024, 4096],
+                   help="seed counts of the fused kernel (GPU only; hashed 4,096 slots)")
+    p.add_argument("--fused-configs", nargs="*", default=["8x4", "8x2", "16x4", "32x4"],
+                   help="fused kernel BLOCKxWARPS (seeds per program x warps)")
     args = p.parse_args(argv)
     seeds = args.seeds or ([1, 16, 256] if args.small else [1, 16, 256, 4096, 16384])
     steps = args.steps or (500 if args.small else 2000)
@@ -136,6 +187,15 @@ def main(argv=None):
             rate = r.get("agent_steps_per_s")
             print(f"seeds={n:6d} table_size={table_size:6d} "
                   + (f"{rate:.3e} agent-steps/s" if rate else r["skipped"]), file=sys.stderr, flush=True)
+    if jax.devices()[0].platform == "gpu":
+        for cfg in args.fused_configs:
+            block, warps = (int(v) for v in cfg.split("x"))
+            for n in args.fused_seeds:
+                r = bench_fused(n, 4096, steps, args.repeats, env, params, block, warps)
+                results.append(r)
+                rate = r.get("agent_steps_per_s")
+                print(f"fused {cfg} seeds={n:6d} " + (f"{rate:.3e} agent-steps/s" if rate else r["skipped"]),
+                      file=sys.stderr, flush=True)
     dev = jax.devices()[0]
     out = dict(name="qlearning_mc3d", device=getattr(dev, "device_kind", str(dev)), platform=dev.platform,
                n_devices=len(jax.devices()), host=platform.node(), cpu_count=os.cpu_count(),

@@ -26,7 +26,10 @@ WORKLOADS = {  # raw file -> (command, seconds)
     "swimmer.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "gauss", "--mjx",
                       "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 200),
     "ball_table.json": (["scripts/bench/ball_table.py", "--batches", "1,64,512,2048,8192", "--steps", "200"], 150),
-    "qlearning.json": (["scripts/bench/qlearning.py"], 200),
+    "qlearning.json": (["scripts/bench/qlearning.py"], 300),
+    # the fused kernel next to lax.scan at 4,096 seeds only (the full scaling is qlearning.json)
+    "qlearning_fused.json": (["scripts/bench/qlearning.py", "--seeds", "4096", "--table-sizes", "4096",
+                              "--fused-seeds", "4096"], 240),
     "ppo_vs_brax.json": (["scripts/bench/ppo_vs_brax.py", "--total-steps", "1000000"], 400),
 }
 
@@ -82,16 +85,24 @@ def collect(raw: Path, old: dict) -> list[dict]:
         entries["ball_table_env"] = dict(entry("ball_table_env", row["batch"], row["env_steps_per_s"],
                                                row["compile_plus_first_run_s"], notes=f"random actions, physics {bt['physics']}"),
                                          device=bt["device"])
-    ql = load("qlearning.json")
+    ql, qf = load("qlearning.json"), load("qlearning_fused.json")
+    if ql and qf and qf["device"] == ql["device"]:
+        ql = dict(ql, results=ql["results"] + qf["results"])
+    ql = ql or qf
     if ql:
         row = _best(ql["results"], key="agent_steps_per_s")
         frac = None
         if bw and bw["device"] == ql["device"]:
             frac = row["implied_GBps_sector"] / bw["GBps"]
+        impl = row.get("impl", "xla_scan")  # raw files before the fused kernel had only lax.scan rows
+        fused = _best(ql["results"], "fused_pallas", key="agent_steps_per_s", n_seeds=row["n_seeds"])
+        xla = _best(ql["results"], "xla_scan", key="agent_steps_per_s", n_seeds=row["n_seeds"], table_size=4096)
+        vs = (f"; fused/lax.scan at {row['n_seeds']} seeds, hashed 4,096: "
+              f"{fused['agent_steps_per_s'] / xla['agent_steps_per_s']:.1f}x") if fused and xla else ""
         entries["qlearning_mc3d"] = dict(entry(
             "qlearning_mc3d", row["n_seeds"], row["agent_steps_per_s"], row["compile_s"],
-            notes=f"table_size={row['table_size']} ({'hashed' if row['hashed'] else 'dense'}), "
-                  f"{row['bytes_per_agent_step']} bytes/agent-step (logical, 32-B sectors); scaling in raw/qlearning.json",
+            notes=f"{impl}, table_size={row['table_size']} ({'hashed' if row['hashed'] else 'dense'}), "
+                  f"{row['bytes_per_agent_step']} bytes/agent-step (logical, 32-B sectors){vs}; scaling in raw/qlearning.json",
             bytes_per_agent_step=row["bytes_per_agent_step"], measured_bandwidth_GBps=bw and bw["GBps"],
             fraction_of_bandwidth=frac), device=ql["device"])
     pb = load("ppo_vs_brax.json")
