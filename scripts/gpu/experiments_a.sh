@@ -3,8 +3,8 @@
 #   (the MountainCar3D/4D and Swimmer3 seed-000 runs and the MountainCar3D generalisation runs
 #   ran on the CPU machine instead: at 20 seeds their step is latency bound)
 #   GPU (driven from all 16 cores, under MPS when it starts): the HRC suite's seven training
-#     groups in four processes, then at lower priority Swimmer6 q / idrrl (and, with GEN_SW3=1,
-#     the Swimmer3 generalisation comparison's six variants).
+#     groups in four processes; at lower priority, opt-in, Swimmer6 q / idrrl (GEN_SW6=1; the CPU
+#     ran all 20 runs in session 4) and the Swimmer3 generalisation comparison (GEN_SW3=1).
 # Results come back as $OUT/r.tar.xz.NN (cat them, then tar xJf). Plots are made on the CPU machine.
 set -u
 source scripts/gpu/common.sh
@@ -55,9 +55,11 @@ echo "tabular GPU jobs use XLA_FLAGS='$TAB_XLA'" | tee -a $R/step_latency.txt
 # 5. GPU, at a lower priority than the suite: Swimmer6 q / idrrl and the Swimmer3 generalisation
 #    comparison (MountainCar4D and Swimmer3 q / idrrl run on the CPU machine)
 tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-15 cuda $RUN "${@:2}"; }
-for v in q idrrl; do
-  tab sw6_$v configs/idrrl_swimmer6.yaml --variant $v --out $R/swimmer6/$v $NOPLOT
-done
+if [ "${GEN_SW6:-0}" = 1 ]; then  # off by default: the CPU machine ran all 20 runs (session 4)
+  for v in q idrrl; do
+    tab sw6_$v configs/idrrl_swimmer6.yaml --variant $v --out $R/swimmer6/$v $NOPLOT
+  done
+fi
 if [ "${GEN_SW3:-0}" = 1 ]; then  # off by default: the CPU machine ran this comparison (session 2)
   for v in q vqql cmac_1d drrl idrrl evolution; do
     tab gen_sw3_$v configs/generalisation_swimmer3.yaml --variant $v --out $R/gen_sw3/$v $NOPLOT

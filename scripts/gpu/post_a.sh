@@ -16,7 +16,7 @@ merge() {  # merge NAME EXPERIMENT DIR...
 }
 # what call A runs on the GPU; the Swimmer3 comparison goes to its own folder so that the
 # committed CPU one (docs/results/generalisation_sw3) is kept for comparison
-merge idrrl_swimmer6 idrrl_swimmer6 $R/swimmer6/{q,idrrl}
+merge idrrl_swimmer6_gpu idrrl_swimmer6 $R/swimmer6/{q,idrrl}  # GEN_SW6=1 only; the CPU's 20 runs stay in idrrl_swimmer6
 merge generalisation_sw3_gpu generalisation_swimmer3 $R/gen_sw3/{q,drrl,idrrl,vqql,cmac_1d,evolution}
 # the HRC suite: every stage that finished on the device is skipped; plots are drawn here
 if [ -d $R/hrc ]; then
