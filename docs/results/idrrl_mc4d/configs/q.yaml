@@ -13,7 +13,7 @@ variants:
     static: {}
     params: {}
   static:
-    total_steps: 3000000
+    total_steps: 5000000
     n_tilings: 16
     tiles_per_dim: 10
     table_size: 262144
