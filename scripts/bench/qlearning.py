@@ -161,6 +161,30 @@ def bench_fused(n_seeds: int, table_size: int, steps: int, repeats: int, env, pa
                 mean_episode_return=float(np.asarray(carry.return_sum).sum() / max(int(n_ep.sum()), 1)))
 
 
+def check_fused(env, params, block: int, num_warps: int) -> dict:
+    """The kernel on this device against its plain-JAX reference (same device): 64 seeds,
+    weights after 20 steps (before float differences can flip an action), and the carried
+    Q(s) against the table after 2,000 steps (the carry/patch logic, atomic adds)."""
+    out = {}
+    for steps in (20, 2000):
+        spec = qf.make_spec(env, params, n_seeds=64, table_size=4096, steps=steps, block=block, num_warps=num_warps)
+        c0 = qf.init_carry(spec, jnp.arange(64, dtype=jnp.uint32) * 7919 + 1)
+        hp = ql.resolve_hparams({})
+        try:
+            ker = jax.block_until_ready(jax.jit(qf.make_fused(spec))(c0, hp))
+        except Exception as e:  # report, do not crash the benchmark
+            return {"error": f"{type(e).__name__}: {str(e)[:500]}"}
+        if steps == 20:
+            ref = jax.jit(lambda c: qf.reference_run(spec, c, hp))(c0)
+            out["weights_max_abs_diff_20_steps"] = float(jnp.max(jnp.abs(ker.weights - ref.weights)))
+            out["weights_max_abs_20_steps"] = float(jnp.max(jnp.abs(ref.weights)))
+        else:
+            table_q = jnp.take_along_axis(ker.weights, ker.tiles[:, :, None], axis=1).sum(1)
+            out["carried_q_max_abs_diff_2000_steps"] = float(jnp.max(jnp.abs(ker.q[:, :spec.n_actions] - table_q)))
+            out["episodes_2000_steps"] = int(jnp.sum(ker.n_episodes))
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="JSON results path")
@@ -187,7 +211,11 @@ def main(argv=None):
             rate = r.get("agent_steps_per_s")
             print(f"seeds={n:6d} table_size={table_size:6d} "
                   + (f"{rate:.3e} agent-steps/s" if rate else r["skipped"]), file=sys.stderr, flush=True)
+    checks = None
     if jax.devices()[0].platform == "gpu":
+        block, warps = (int(v) for v in args.fused_configs[0].split("x"))
+        checks = check_fused(env, params, block, warps)
+        print(f"fused check: {checks}", file=sys.stderr, flush=True)
         for cfg in args.fused_configs:
             block, warps = (int(v) for v in cfg.split("x"))
             for n in args.fused_seeds:
@@ -201,7 +229,7 @@ def main(argv=None):
                n_devices=len(jax.devices()), host=platform.node(), cpu_count=os.cpu_count(),
                jax_version=jax.__version__, dtype=str(jnp.zeros(()).dtype),
                env="MountainCar3D", config=dict(n_tilings=16, tiles_per_dim=10, **{k: f.default for k, f in ql.HPARAM_SCHEMA.items()}),
-               results=results, notes=NOTES)
+               results=results, fused_check=checks, notes=NOTES)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     tmp = args.out + ".tmp"
     with open(tmp, "w") as f:
