@@ -88,6 +88,7 @@ def collect(raw: Path, old: dict) -> list[dict]:
     ql, qf = load("qlearning.json"), load("qlearning_fused.json")
     if ql and qf and qf["device"] == ql["device"]:
         ql = dict(ql, results=ql["results"] + qf["results"])
+    check = (qf or {}).get("fused_check")
     ql = ql or qf
     if ql:
         row = _best(ql["results"], key="agent_steps_per_s")
@@ -102,7 +103,8 @@ def collect(raw: Path, old: dict) -> list[dict]:
         entries["qlearning_mc3d"] = dict(entry(
             "qlearning_mc3d", row["n_seeds"], row["agent_steps_per_s"], row["compile_s"],
             notes=f"{impl}, table_size={row['table_size']} ({'hashed' if row['hashed'] else 'dense'}), "
-                  f"{row['bytes_per_agent_step']} bytes/agent-step (logical, 32-B sectors){vs}; scaling in raw/qlearning.json",
+                  f"{row['bytes_per_agent_step']} bytes/agent-step (logical, 32-B sectors){vs}"
+                  f"{f'; fused kernel vs its reference on this card: {check}' if check else ''}; scaling in raw/qlearning.json",
             bytes_per_agent_step=row["bytes_per_agent_step"], measured_bandwidth_GBps=bw and bw["GBps"],
             fraction_of_bandwidth=frac), device=ql["device"])
     pb = load("ppo_vs_brax.json")
