@@ -1,0 +1,45 @@
+"""run_all's collector: the Q-learning entry merges the fused kernel's raw file with the
+lax.scan one (same card), picks the fastest row, and reports the ratio and the on-card check."""
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run_all():
+    spec = importlib.util.spec_from_file_location("run_all", ROOT / "scripts" / "bench" / "run_all.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _row(impl, n, rate, **kw):
+    return dict(impl=impl, n_seeds=n, table_size=4096, hashed=True, agent_steps_per_s=rate, compile_s=1.0,
+                implied_GBps_sector=rate * 1280 / 1e9, bytes_per_agent_step={"logical": 384, "sector": 1280.0}, **kw)
+
+
+def test_fused_rows_join_the_qlearning_entry(tmp_path):
+    card = "NVIDIA H100 80GB HBM3"
+    (tmp_path / "qlearning.json").write_text(json.dumps(
+        {"device": card, "results": [_row("xla_scan", 4096, 1.3e8), _row("xla_scan", 16384, 2.1e8)]}))
+    (tmp_path / "qlearning_fused.json").write_text(json.dumps(
+        {"device": card, "fused_check": {"weights_max_abs_diff_20_steps": 0.0},
+         "results": [_row("xla_scan", 4096, 1.2e8), _row("fused_pallas", 4096, 6.0e8, block=8),
+                     {"impl": "fused_pallas", "n_seeds": 4096, "skipped": "compile failed"}]}))
+    (tmp_path / "bandwidth.json").write_text(json.dumps({"device": card, "GBps": 3000.0}))
+    entries = {e["name"]: e for e in _run_all().collect(tmp_path, {})}
+    q = entries["qlearning_mc3d"]
+    assert q["steps_per_s"] == 6.0e8 and q["batch"] == 4096
+    assert "fused_pallas" in q["notes"] and "4.6x" in q["notes"]  # 6.0e8 / the best lax.scan row at 4,096 (1.3e8)
+    assert "weights_max_abs_diff_20_steps" in q["notes"]
+    assert abs(q["fraction_of_bandwidth"] - 6.0e8 * 1280 / 1e9 / 3000.0) < 1e-12
+
+
+def test_old_raw_files_without_impl_still_collect(tmp_path):
+    (tmp_path / "qlearning.json").write_text(json.dumps(
+        {"device": "NVIDIA H100 80GB HBM3", "results": [
+            {k: v for k, v in _row("xla_scan", 4096, 1.3e8).items() if k != "impl"}]}))
+    q = {e["name"]: e for e in _run_all().collect(tmp_path, {})}["qlearning_mc3d"]
+    assert q["steps_per_s"] == 1.3e8 and q["notes"].startswith("xla_scan")
+    assert q["fraction_of_bandwidth"] is None  # no bandwidth measured in the same run
