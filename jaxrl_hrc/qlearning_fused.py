@@ -16,7 +16,7 @@ Choices, each tested in ``tests/test_qlearning_fused.py``:
   in-kernel form. Streams: explore, random action, tie noise (one per action), reset.
   So runs are not bit-identical to ``qlearning.make_train`` (different random numbers);
   ``reference_run`` is the same program in plain JAX (``lax.fori_loop``) and the kernel
-  matches it exactly in interpret mode.
+  matches it in interpret mode (integers exactly, floats to a rounding).
 - Q(s) is carried, not re-gathered: Q(s_{t+1}, ·) is the Q(s', ·) gathered at step t plus
   the update's effect, inc · (number of tilings where s' and s share a tile) on action
   a_t; it equals the sum over the updated table up to float rounding. After a reset the

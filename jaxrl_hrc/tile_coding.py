@@ -142,29 +142,36 @@ class TileCoder:
 
     def active_tiles(self, x):
         """Indices int32[n_active] into a table of ``n_features`` (group-major, then tiling)."""
-        x = jnp.asarray(x)
-        out = [self.group_tiles([x[..., i] for i in group], gi) for gi, group in enumerate(self.groups)]
+        coords = self.coordinates(x)
+        out = [self._tile_index([coords[..., i] for i in group], gi) for gi, group in enumerate(self.groups)]
         return jnp.concatenate(out) if len(out) > 1 else out[0]
 
     def group_tiles(self, columns, gi: int = 0):
-        """Indices int32[..., T] of group ``gi``'s tilings from its variables' ``columns``.
-
-        ``columns``: one array [...] per variable of the group (any common shape), so a
-        kernel can tile a batch of states without a trailing n_dims axis. The indices
-        already include the group's offset in the flat table.
-        """
+        """Indices int32[..., T] of group ``gi``'s tilings from its variables' ``columns``
+        (one array [...] per variable, any common shape): a batch of states without a
+        trailing n_dims axis, for kernels. ``coordinates`` per column: the same formula,
+        but a compiler may round f_i T differently at a tile edge (scalar vs vector
+        constants), so a state on an edge can land in the neighbouring tile."""
         group = self.groups[gi]
-        size = self.slots_per_block[gi]
         T = self.n_tilings
         first = jnp.asarray(columns[0])
         dtype = first.dtype if jnp.issubdtype(first.dtype, jnp.floating) else jnp.zeros(()).dtype
-        block = jax.lax.broadcasted_iota(jnp.int32, first.shape + (T,), first.ndim)
+        t = jax.lax.broadcasted_iota(jnp.int32, first.shape + (T,), first.ndim)
         coords = []
         for j, (i, x) in enumerate(zip(group, columns)):
             lo, hi = np.asarray(self.low[i], dtype), np.asarray(self.high[i], dtype)
             f = (jnp.clip(jnp.asarray(x, dtype), lo, hi) - lo) / (hi - lo) * np.asarray(self.tiles_per_dim[i], dtype)
             q = jnp.floor(f * np.asarray(T, dtype)).astype(jnp.int32)  # floor(f_i T)
-            coords.append((q[..., None] + block * (2 * j + 1)) // T)  # c_{t,i}, displacement t (2j+1)
+            coords.append((q[..., None] + t * (2 * j + 1)) // T)
+        return self._tile_index(coords, gi)
+
+    def _tile_index(self, coords, gi: int):
+        """Flat table indices int32[..., T] of group ``gi`` from its coordinates (one
+        int32[..., T] per variable of the group): hashed or dense, plus the group's offset."""
+        group = self.groups[gi]
+        size = self.slots_per_block[gi]
+        T = self.n_tilings
+        block = jax.lax.broadcasted_iota(jnp.int32, coords[0].shape, coords[0].ndim - 1)
         if self.hashed:
             seeds = (gi * T + block).astype(jnp.uint32)
             local = (murmur3_32_words([c.astype(jnp.uint32) for c in coords], seeds) % jnp.uint32(size))

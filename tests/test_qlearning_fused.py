@@ -25,8 +25,14 @@ def _carry(spec, seed=1):
 
 
 def _leaves_equal(a, b):
-    return all(np.array_equal(np.asarray(x), np.asarray(y))
-               for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)))
+    """Integer leaves exactly; float leaves to a rounding (the interpreter's program and the
+    reference's are fused differently by XLA, which may contract a multiply-add on one side)."""
+    def same(x, y):
+        x, y = np.asarray(x), np.asarray(y)
+        if np.issubdtype(x.dtype, np.floating):
+            return np.allclose(x, y, rtol=1e-5, atol=1e-6)
+        return np.array_equal(x, y)
+    return all(same(x, y) for x, y in zip(jax.tree_util.tree_leaves(a), jax.tree_util.tree_leaves(b)))
 
 
 @pytest.mark.parametrize("table_size", [4096, 0])

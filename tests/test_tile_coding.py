@@ -156,3 +156,21 @@ def test_static_hashable_jit_vmap_and_float64():
         x64 = jnp.asarray(np.asarray(x), jnp.float64)
         ref = np.stack([tiles3_coords(xi, a.low, a.high, a.tiles_per_dim, 4, np.float64) for xi in np.asarray(x64)])
         np.testing.assert_array_equal(jax.vmap(a.coordinates)(x64), ref)
+
+
+@pytest.mark.parametrize("low,high,tpd,T", CASES)
+def test_dense_active_tiles_match_tiles3_reference(low, high, tpd, T):
+    """The flat dense index of every tiling (mixed radix of c - k, plus the tiling's block)
+    from the NumPy tiles3 coordinates, at random points, outside the box and on its edges."""
+    coder = TileCoder(low, high, tpd, T)
+    x = sample_box(jax.random.PRNGKey(2), low, high, 500, margin=0.1)
+    x = jnp.concatenate([x, jnp.asarray([low, high], jnp.float32)])
+    got = np.asarray(jax.jit(jax.vmap(coder.active_tiles))(x))
+    radix = [d + 1 for d in coder.tiles_per_dim]
+    strides = np.cumprod([1] + radix[:-1])
+    size = int(np.prod(radix))
+    t = np.arange(T)[:, None]
+    k = (t * (2 * np.arange(len(low))[None, :] + 1)) // T
+    for xi, g in zip(np.asarray(x), got):
+        c = tiles3_coords(xi, low, high, coder.tiles_per_dim, T)
+        np.testing.assert_array_equal(g, t[:, 0] * size + ((c - k) * strides).sum(1))
