@@ -156,7 +156,8 @@ def test_hash_uniform_is_uniform_and_streams_differ():
 
 def test_learns_mountain_car_2d():
     """Gymnasium MountainCar-v0, α = 0.5, ε = 0 (optimistic zeros): the training episodes
-    of the third 20k steps are much shorter than the untrained -200."""
+    of the third 20k steps are much shorter than the untrained -200. Reference (key seeds
+    1, 2, 3; float32 CPU): mean return -189 / -141 / -122 over the three 20k-step blocks."""
     _, _, spec = _spec("MountainCar2D", n_seeds=8, block=8, steps=20_000, table_size=0)
     run = jax.jit(lambda c: qf.reference_run(spec, c, dict(alpha=0.5, gamma=0.99, epsilon=0.0)))
     c = _carry(spec)
