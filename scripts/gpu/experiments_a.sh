@@ -9,6 +9,8 @@
 set -u
 source scripts/gpu/common.sh
 RUN="python3 -m jaxrl_hrc.cli run"
+HRC_CONFIG=${HRC_CONFIG:-configs/hrc_suite.yaml}  # a CPU dry run of this script: HRC_CONFIG=configs/quick/hrc_suite.yaml GPU=cpu
+GPU=${GPU:-cuda}
 NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
 
 # 2. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
@@ -20,21 +22,25 @@ else
 fi
 
 # 3. GPU: the HRC suite's training groups (no plots here), in four processes
-python3 - <<'PY'
-import yaml
-base = yaml.safe_load(open("configs/hrc_suite.yaml"))
+rm -f /tmp/hrc_[ABCD].yaml
+python3 - "$HRC_CONFIG" <<'PY'
+import sys, yaml
+base = yaml.safe_load(open(sys.argv[1]))
 base["run"]["plots"] = False
-parts = {"A": ([2, 3], ["none", "one", "good", "all", "bad"]), "B": ([4, 5], ["none", "one", "good", "all", "bad"]),
-         "C": ([6], ["none", "one", "good", "all", "bad", "robot_robot"]), "D": ([5], ["more_info"])}
-for k, (dofs, regimes) in parts.items():
-    yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
+five = ["none", "one", "good", "all", "bad"]
+parts = {"A": ([2, 3], five), "B": ([4, 5], five), "C": ([6], five + ["robot_robot"]), "D": ([5], ["more_info"])}
+for k, (dofs, regimes) in parts.items():  # only what the config asks for; a part left empty is not run
+    dofs = [d for d in dofs if d in base.get("dofs", dofs)]
+    regimes = [r for r in regimes if r in base.get("regimes", regimes)]
+    if dofs and regimes:
+        yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
 PY
-for k in A B C D; do job hrc_$k 0-15 cuda python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
+for k in A B C D; do [ -f /tmp/hrc_$k.yaml ] && job hrc_$k 0-15 $GPU python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
 # 4. GPU: per-step latency at 20 seeds (while the suite compiles on the CPU cores; a rough A/B), default XLA flags vs WHILE loops as CUDA-graph command buffers
 for mode in default cmdbuf; do
   flags=""; [ $mode = cmdbuf ] && flags="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL"
-  XLA_FLAGS="$flags" JAX_PLATFORMS=cuda taskset -c 0-15 timeout 45 python3 scripts/bench/step_latency.py \
+  XLA_FLAGS="$flags" JAX_PLATFORMS=$GPU taskset -c 0-15 timeout 45 python3 scripts/bench/step_latency.py \
     configs/idrrl_swimmer3.yaml q --steps 10000 > $R/logs/latency_$mode.log 2>&1
   echo "$mode $(tail -1 $R/logs/latency_$mode.log)" >> $R/step_latency.txt
 done
@@ -54,7 +60,7 @@ echo "tabular GPU jobs use XLA_FLAGS='$TAB_XLA'" | tee -a $R/step_latency.txt
 
 # 5. GPU, at a lower priority than the suite: Swimmer6 q / idrrl and the Swimmer3 generalisation
 #    comparison (MountainCar4D and Swimmer3 q / idrrl run on the CPU machine)
-tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-15 cuda $RUN "${@:2}"; }
+tab() { NICE=10 GPU_XLA=$TAB_XLA job "$1" 0-15 $GPU $RUN "${@:2}"; }
 if [ "${GEN_SW6:-0}" = 1 ]; then  # off by default: the CPU machine ran all 20 runs (session 4)
   for v in q idrrl; do
     tab sw6_$v configs/idrrl_swimmer6.yaml --variant $v --out $R/swimmer6/$v $NOPLOT

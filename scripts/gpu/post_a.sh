@@ -8,7 +8,7 @@ rm -rf "$W"; mkdir -p "$W"; cat "$SRC"/r.tar.xz.* | tar xJf - -C "$W"
 R=$W/r
 PY="env PYTHONPATH=. .venv/bin/python"
 CMD="bash scripts/gpu/experiments_a.sh"
-have() { for d in "$@"; do [ -f "$d/summary.json" ] && echo "$d"; done; }
+have() { for d in "$@"; do [ -f "$d/summary.json" ] && echo "$d"; done; return 0; }  # (set -e)
 merge() {  # merge NAME EXPERIMENT DIR...
   local name=$1 exp=$2; shift 2
   local dirs; dirs=$(have "$@")
@@ -21,6 +21,6 @@ merge generalisation_sw3_gpu generalisation_swimmer3 $R/gen_sw3/{q,drrl,idrrl,vq
 # the HRC suite: every stage that finished on the device is skipped; plots are drawn here
 if [ -d $R/hrc ]; then
   rm -rf runs/hrc; cp -r $R/hrc runs/hrc
-  $PY scripts/hrc_suite.py --config configs/hrc_suite.yaml --out runs/hrc --quiet --assemble-only || echo "hrc assembly incomplete"
+  $PY scripts/hrc_suite.py --config ${HRC_CONFIG:-configs/hrc_suite.yaml} --out runs/hrc --quiet --assemble-only || echo "hrc assembly incomplete"
 fi
 cat $R/jobs.txt
