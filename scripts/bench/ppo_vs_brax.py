@@ -130,6 +130,7 @@ def main():
     ours, act = run_ours(a, env, params, hidden, total)
     out["ours"] = dict(ours, **greedy(act))
     print("ours", json.dumps(out["ours"]), flush=True)
+    atomic_write_json(a.out, out)  # kept if brax's run is cut off by the call's time limit
     if not a.skip_brax:
         peer, act = run_brax(a, a.env, static_env, params, hidden, total)
         out["brax"] = dict(peer, **greedy(act))

@@ -204,10 +204,26 @@ def main(argv=None):
     steps = args.steps or (500 if args.small else 2000)
     env, params = envs_mjx.make("MountainCar3D")
     results = []
+    dev = jax.devices()[0]
+
+    def save(results, checks):
+        # written after every row: a workload killed by its time limit keeps what it measured
+        out = dict(name="qlearning_mc3d", device=getattr(dev, "device_kind", str(dev)), platform=dev.platform,
+                   n_devices=len(jax.devices()), host=platform.node(), cpu_count=os.cpu_count(),
+                   jax_version=jax.__version__, dtype=str(jnp.zeros(()).dtype),
+                   env="MountainCar3D", config=dict(n_tilings=16, tiles_per_dim=10, **{k: f.default for k, f in ql.HPARAM_SCHEMA.items()}),
+                   results=results, fused_check=checks, notes=NOTES)
+        os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+        tmp = args.out + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(out, f, indent=1)
+        os.replace(tmp, args.out)
+
     for table_size in args.table_sizes or ([0] if args.small else [0, 4096]):
         for n in seeds:
             r = bench_one(n, table_size, steps, args.repeats, env, params)
             results.append(r)
+            save(results, None)
             rate = r.get("agent_steps_per_s")
             print(f"seeds={n:6d} table_size={table_size:6d} "
                   + (f"{rate:.3e} agent-steps/s" if rate else r["skipped"]), file=sys.stderr, flush=True)
@@ -216,25 +232,17 @@ def main(argv=None):
         block, warps = (int(v) for v in args.fused_configs[0].split("x"))
         checks = check_fused(env, params, block, warps)
         print(f"fused check: {checks}", file=sys.stderr, flush=True)
+        save(results, checks)
         for cfg in args.fused_configs:
             block, warps = (int(v) for v in cfg.split("x"))
             for n in args.fused_seeds:
                 r = bench_fused(n, 4096, steps, args.repeats, env, params, block, warps)
                 results.append(r)
+                save(results, checks)
                 rate = r.get("agent_steps_per_s")
                 print(f"fused {cfg} seeds={n:6d} " + (f"{rate:.3e} agent-steps/s" if rate else r["skipped"]),
                       file=sys.stderr, flush=True)
-    dev = jax.devices()[0]
-    out = dict(name="qlearning_mc3d", device=getattr(dev, "device_kind", str(dev)), platform=dev.platform,
-               n_devices=len(jax.devices()), host=platform.node(), cpu_count=os.cpu_count(),
-               jax_version=jax.__version__, dtype=str(jnp.zeros(()).dtype),
-               env="MountainCar3D", config=dict(n_tilings=16, tiles_per_dim=10, **{k: f.default for k, f in ql.HPARAM_SCHEMA.items()}),
-               results=results, fused_check=checks, notes=NOTES)
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    tmp = args.out + ".tmp"
-    with open(tmp, "w") as f:
-        json.dump(out, f, indent=1)
-    os.replace(tmp, args.out)
+    save(results, checks)
 
 
 if __name__ == "__main__":
