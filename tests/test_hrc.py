@@ -190,5 +190,33 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     partial = run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)
     assert "not finished, left out (assemble only)" in capsys.readouterr().out
     assert partial["missing_groups"] == ["full_obs_dof5"] and partial["runs"] == summary["runs"]
+    # evaluations made with other eval settings are not reused (assemble only: nothing to show)
+    other_eval = parse_suite(dict(TINY, eval=dict(TINY["eval"], trials=3)))
+    with pytest.raises(FileNotFoundError, match="eval settings"):
+        run_suite(other_eval, tmp_path, show_progress=False, assemble_only=True)
     shutil.rmtree(tmp_path / "train" / "dof2")
     assert run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)["runs"] == []
+
+
+def test_eval_files_are_reused_only_for_their_fingerprint(tmp_path, capsys):
+    from jaxrl_hrc.hrc.suite import _save_npz, eval_fingerprint, load_current
+
+    cfg = parse_suite(TINY)
+    train = tmp_path / "train"
+    train.mkdir()
+    (train / "config.yaml").write_text("static: {total_steps: 1000}\n")
+    fp = eval_fingerprint(cfg, train)
+    path = tmp_path / "g.npz"
+    assert load_current(path, fp) is None  # no file yet
+    _save_npz(path, returns=np.arange(3.0), fingerprint=fp)
+    np.testing.assert_array_equal(load_current(path, fp), np.arange(3.0))
+    # another eval setting, or the group retrained with another config: not reused
+    assert load_current(path, eval_fingerprint(parse_suite(dict(TINY, eval=dict(TINY["eval"], seed=1))), train)) is None
+    (train / "config.yaml").write_text("static: {total_steps: 2000}\n")
+    assert eval_fingerprint(cfg, train) != fp and load_current(path, eval_fingerprint(cfg, train)) is None
+    assert eval_fingerprint(cfg) != fp  # the PD-alone grid depends on the eval settings only
+    # a file from before fingerprints: reused, and said so
+    _save_npz(path, returns=np.ones(2))
+    capsys.readouterr()
+    np.testing.assert_array_equal(load_current(path, fp), np.ones(2))
+    assert "before evaluation fingerprints" in capsys.readouterr().out

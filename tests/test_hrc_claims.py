@@ -11,13 +11,15 @@ D = np.linspace(0.1, 1.1, 10)
 PD_GRID = 200.0 + 100.0 * np.outer(np.ones(10), np.linspace(-1, 1, 10))  # 100..300 along D
 
 
-def run(variant, dof, grid_seeds, alone_seeds=(300.0, 300.0, 300.0)):
-    """A summary run as jaxrl_hrc.hrc.summary.regime_run writes it, from per-seed grids [S, 10, 10]."""
+def run(variant, dof, grid_seeds, alone_seeds=(300.0, 300.0, 300.0), auc=None):
+    """A summary run as jaxrl_hrc.hrc.summary.regime_run writes it, from per-seed grids [S, 10, 10]
+    (``auc``: the mean training return; by default the mean grid return)."""
     g = np.asarray(grid_seeds, np.float64)
     mean = g.mean(0)
     sem = g.std(0, ddof=1) / np.sqrt(g.shape[0])
     alone = np.asarray(alone_seeds, np.float64)
     return {"variant": variant, "n_seeds": g.shape[0], "final_return_mean": float(mean.mean()),
+            "auc_mean": float(mean.mean()) if auc is None else float(auc),
             "final_return_sem": float(g.mean((1, 2)).std(ddof=1) / np.sqrt(g.shape[0])),
             "extra": {"dof": dof, "grid_return_mean": mean.tolist(), "grid_return_sem": sem.tolist(),
                       "frac_cells_improved": float((mean > PD_GRID).mean()),
@@ -89,6 +91,34 @@ def test_every_claim_holds_on_a_summary_built_to_satisfy_it():
     assert out["one_dof_trend"]["numbers"]["rho"] == pytest.approx(1.0)
     assert out["bad_hurts"]["numbers"]["dofs_holding"] == 5
     assert out["robot_robot_worse"]["numbers"]["diff"] == pytest.approx(255.0 - 322.0)
+    # the collaborator's own statistics come with the bimodality verdict: PD_GRID is a ramp in D
+    pd = out["all_bimodal_in_D"]["numbers"]["pd_alone"]
+    assert pd["eta2_D"] == pytest.approx(1.0) and pd["eta2_P"] == pytest.approx(0.0)
+    assert out["more_info_no_gain"]["numbers"]["worse_beyond_2se"] is False
+
+
+def test_dof_trend_ranks_the_training_curves_not_the_grid():
+    """Fig. 5.4 is the training curve with the training partner: the DOF trend reads the `one`
+    regime's mean training return, whatever the grid means do."""
+    runs = full_runs()  # grid means rise with DOF
+    falling = dict(zip(claims.PD_DOFS, (300.0, 290.0, 280.0, 270.0, 260.0)))
+    runs = [dict(r, auc_mean=falling[r["extra"]["dof"]]) if r["variant"] == "one" else r for r in runs]
+    out = by_name(claims.check_claims(summary(runs)))["one_dof_trend"]
+    assert out["verdict"] == "does not hold"
+    assert out["numbers"]["rho"] == pytest.approx(-1.0) and out["numbers"]["rho_grid_mean"] == pytest.approx(1.0)
+    # two disjoint adjacent swaps (sum d^2 = 4) still hold; without training curves: not run
+    swapped = dict(zip(claims.PD_DOFS, (2.0, 1.0, 4.0, 3.0, 5.0)))
+    runs = [dict(r, auc_mean=swapped[r["extra"]["dof"]]) if r["variant"] == "one" else r for r in runs]
+    out = by_name(claims.check_claims(summary(runs)))["one_dof_trend"]
+    assert out["numbers"]["rho"] == pytest.approx(0.8) and out["verdict"] == "holds"
+    runs = [dict(r, auc_mean=None) if r["variant"] == "one" else r for r in runs]
+    assert by_name(claims.check_claims(summary(runs)))["one_dof_trend"]["verdict"] == "not run"
+
+
+def test_a_clearly_worse_more_info_is_flagged():
+    runs = [r for r in full_runs() if r["variant"] != "more_info"] + [run("more_info", 5, seeds_of(10 - 40))]
+    out = by_name(claims.check_claims(summary(runs)))["more_info_no_gain"]
+    assert out["verdict"] == "holds" and out["numbers"]["worse_beyond_2se"] is True
 
 
 def test_claims_fail_or_are_inconclusive_when_the_numbers_say_so():

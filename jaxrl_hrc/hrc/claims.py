@@ -8,9 +8,14 @@ are printed next to every verdict. Verdicts are "holds", "does not hold", "incon
 - **robot_alone** (§5.1.3, "Both the four and five DOF agents ... perform on par or even
   better than ... the best emulated human acting alone"): the ``none`` policy with the
   human still, at 4 and 5 DOF, reaches at least 98 % of the best PD-alone cell.
-- **one_dof_trend** (§5.1.4, single good collaborator, "the general trend of higher DOF
-  outperforming lower DOF"): Spearman's rank correlation between DOF and the ``one``
-  regime's mean grid return is at least 0.8 (at most two adjacent swaps among five DOFs).
+- **one_dof_trend** (§5.1.4, single good collaborator, "As seen in Figure 5.4 ... the general
+  trend of higher DOF outperforming lower DOF seem to be consistent although oscillating"):
+  Fig. 5.4 is the return over training with the training partner (P = 1, D = 0.2, v = 1),
+  so the rule ranks the ``one`` regime's training curves: Spearman's rank correlation
+  between DOF and the mean return over all training episodes (``auc_mean``; training
+  episodes start at random positions, Fig. 5.4's evaluations at one standard start) is at
+  least 0.8 (Σd² ≤ 4 over five DOFs: one adjacent swap gives 0.9, two disjoint ones 0.8).
+  The same correlation for the final training return and the mean grid return is reported.
 - **one_6dof_every_cell** (§5.1.4, "The six DOF agent perform on par with the baseline or
   better for each combination of P and D"): every cell of ``one`` at 6 DOF has a seed-mean
   return of at least PD alone minus two standard errors (over seeds) of that cell.
@@ -21,11 +26,16 @@ are printed next to every verdict. Verdicts are "holds", "does not hold", "incon
   parameter value"): at 3 or more DOFs, the 100 cell returns of ``all`` have Sarle's
   bimodality coefficient above 5/9 (the value of a uniform distribution) and D explains
   more of the between-cell variance than P (eta², a one-way split by column vs by row).
+  The thesis reads this off the policies' returns alone; the same statistics of the PD
+  collaborator alone are reported next to them, since a split along D that the
+  collaborator already has is not the policy's doing.
 - **robot_robot_worse** (§5.1.5, "two robots ... performs worse than the one acting alone in
   four and five DOF"): ``robot_robot``'s return is below the ``none`` 5-DOF policy's
   return alone (human still), by more than two standard errors.
 - **more_info_no_gain** (§5.1.6, "no major improvement of the reward"): ``more_info``'s mean
-  grid return exceeds ``good`` at 5 DOF by less than 5 % of ``good``'s.
+  grid return exceeds ``good`` at 5 DOF by less than 5 % of ``good``'s. A ``more_info``
+  that is worse by more than two standard errors also satisfies this one-sided rule; the
+  numbers say so (``worse_beyond_2se``) rather than hide it.
 """
 from __future__ import annotations
 
@@ -130,15 +140,25 @@ def check_robot_alone(summary) -> dict:
 
 
 def check_one_dof_trend(summary) -> dict:
-    thesis = "§5.1.4: trained with one good collaborator, higher DOF does better"
-    rule = "Spearman rho(DOF, mean grid return of `one`) >= 0.8 over DOF 2-6"
-    runs, missing = _lookup(summary, "one_dof_trend", thesis, rule, [("one", d) for d in PD_DOFS])
+    thesis = "§5.1.4 (Fig. 5.4): trained with one good collaborator, higher DOF does better"
+    rule = "Spearman rho(DOF, mean training return of `one`, all episodes) >= 0.8 over DOF 2-6"
+    keys = [("one", d) for d in PD_DOFS]
+    runs, missing = _lookup(summary, "one_dof_trend", thesis, rule, keys)
     if missing:
         return missing
-    means = [runs[k]["final_return_mean"] for k in [("one", d) for d in PD_DOFS]]
-    rho = spearman(PD_DOFS, means)
-    return _result("one_dof_trend", thesis, rule, "holds" if rho >= 0.8 else "does not hold",
-                   {"rho": rho, **{f"one@{d}": m for d, m in zip(PD_DOFS, means)}})
+    curve = [runs[k].get("auc_mean") for k in keys]
+    if any(c is None or not math.isfinite(c) for c in curve):
+        return _result("one_dof_trend", thesis, rule, "not run", {"missing": ["auc_mean of every one@DOF"]})
+    rho = spearman(PD_DOFS, curve)
+    final_train = [runs[k]["extra"].get("train_final_return_mean") for k in keys]
+    grid = [runs[k]["final_return_mean"] for k in keys]
+    numbers = {"rho": rho, "rho_grid_mean": spearman(PD_DOFS, grid),
+               **{f"one@{d}_training_mean": c for d, c in zip(PD_DOFS, curve)},
+               **{f"one@{d}_grid_mean": g for d, g in zip(PD_DOFS, grid)}}
+    if all(f is not None for f in final_train):
+        numbers["rho_final_training"] = spearman(PD_DOFS, final_train)
+    # (the tolerance: rho of exactly 0.8 comes out as 0.7999... in floating point)
+    return _result("one_dof_trend", thesis, rule, "holds" if rho >= 0.8 - 1e-9 else "does not hold", numbers)
 
 
 def check_one_6dof_every_cell(summary) -> dict:
@@ -180,7 +200,8 @@ def check_bad_hurts(summary) -> dict:
 
 def check_all_bimodal_in_d(summary) -> dict:
     thesis = "§5.1.4: training over all collaborators gives bimodal returns, split along D"
-    rule = "at >= 3 of 5 DOFs: bimodality coefficient of all's 100 cell returns > 5/9 and eta2(D) > eta2(P)"
+    rule = ("at >= 3 of 5 DOFs: bimodality coefficient of all's 100 cell returns > 5/9 and eta2(D) > eta2(P) "
+            "(PD alone's own values shown for context)")
     runs, missing = _lookup(summary, "all_bimodal_in_D", thesis, rule, [("all", d) for d in PD_DOFS])
     if missing:
         return missing
@@ -191,6 +212,9 @@ def check_all_bimodal_in_d(summary) -> dict:
         ok = bool(bc > 5 / 9 and e_d > e_p)
         n_hold += ok
         numbers[f"dof{d}"] = {"bimodality": bc, "eta2_P": e_p, "eta2_D": e_d, "holds": ok}
+    pd = np.asarray(summary["pd_alone"]["grid_return_mean"], np.float64)
+    numbers["pd_alone"] = {"bimodality": bimodality_coefficient(pd), "eta2_P": eta_squared(pd, 0),
+                           "eta2_D": eta_squared(pd, 1)}
     return _result("all_bimodal_in_D", thesis, rule, "holds" if n_hold >= 3 else "does not hold",
                    {"dofs_holding": n_hold, **numbers})
 
@@ -216,7 +240,8 @@ def check_more_info_no_gain(summary) -> dict:
     mi, good = _seed_means(runs[("more_info", 5)]), _seed_means(runs[("good", 5)])
     diff, se = _mean_diff(mi, good)
     return _result("more_info_no_gain", thesis, rule, "holds" if diff < 0.05 * abs(good.mean()) else "does not hold",
-                   {"more_info": float(mi.mean()), "good": float(good.mean()), "diff": diff, "se": se})
+                   {"more_info": float(mi.mean()), "good": float(good.mean()), "diff": diff, "se": se,
+                    "worse_beyond_2se": bool(diff < -SE_FACTOR * se)})
 
 
 CHECKS = (check_robot_alone, check_one_dof_trend, check_one_6dof_every_cell, check_bad_hurts,

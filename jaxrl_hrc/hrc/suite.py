@@ -13,10 +13,12 @@ Stages, each timed and printed:
 Resumable: a group whose training finished (``summary.json`` of the same config) is not
 trained again, a killed one continues from its last checkpoint chunk
 (``run_experiment(resume=True)``), and finished evaluations (``OUT/eval/*.npz``) are
-reused.
+reused when they were made with the same ``eval`` settings and, for a group, from the
+same training config (a fingerprint stored in each file); otherwise they are redone.
 """
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import time
@@ -99,18 +101,45 @@ def _cells(cfg: SuiteConfig):
     return p_values, d_values, grid_eval.grid_cells(p_values, d_values, [grid_eval.ALONE])
 
 
+def eval_fingerprint(cfg: SuiteConfig, train_dir: Path | None = None) -> str:
+    """What an evaluation file depends on: the ``eval`` settings and, for a trained group,
+    its training config (so a group retrained differently in the same folder is evaluated
+    again instead of reporting the old policies' grid)."""
+    meta = {"eval": cfg.eval}
+    if train_dir is not None:
+        meta["train_config_sha256"] = hashlib.sha256((train_dir / "config.yaml").read_bytes()).hexdigest()
+    return json.dumps(meta, sort_keys=True)
+
+
+def load_current(path: Path, fingerprint: str):
+    """The ``returns`` of an evaluation file if it was made for ``fingerprint``, else None.
+    Files written before fingerprints existed are reused as they are."""
+    if not path.exists():
+        return None
+    with np.load(path) as z:
+        if "fingerprint" not in z:
+            _say(f"{path.name}: written before evaluation fingerprints, reused as it is")
+            return z["returns"]
+        if str(z["fingerprint"]) == fingerprint:
+            return z["returns"]
+    _say(f"{path.name}: made with other eval settings or another training run, not reused")
+    return None
+
+
 def _pd_alone(cfg: SuiteConfig, out: Path):
     path = out / "eval" / "pd_alone.npz"
-    p_values, d_values, cells = _cells(cfg)
-    if not path.exists():
+    fingerprint = eval_fingerprint(cfg)
+    returns = load_current(path, fingerprint)
+    if returns is None:
         t0 = time.perf_counter()
+        p_values, d_values, cells = _cells(cfg)
         env, params = envs_mjx.make("BallTable", dof=2, collaborator="pd")
         e = cfg.eval
-        ret = grid_eval.pd_alone(env, params, cells[:-1], e["v"], e["trials"], e["seed"])
-        _save_npz(path, returns=ret.reshape(e["n_p"], e["n_d"], e["trials"]), P=p_values, D=d_values,
-                  wall_s=time.perf_counter() - t0)
-    with np.load(path) as z:
-        return z["returns"]
+        returns = grid_eval.pd_alone(env, params, cells[:-1], e["v"], e["trials"], e["seed"])
+        returns = returns.reshape(e["n_p"], e["n_d"], e["trials"])
+        _save_npz(path, returns=returns, P=p_values, D=d_values, wall_s=time.perf_counter() - t0,
+                  fingerprint=fingerprint)
+    return returns
 
 
 def _work_times(out: Path, groups) -> dict:
@@ -131,14 +160,15 @@ def _work_times(out: Path, groups) -> dict:
 
 
 def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path):
-    if not path.exists():
+    fingerprint = eval_fingerprint(cfg, train_dir)
+    returns = load_current(path, fingerprint)
+    if returns is None:
         t0 = time.perf_counter()
         policies, env, params = final_policies(exp, train_dir)
         e = cfg.eval
-        ret = grid_eval.evaluate_cells(env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"])
-        _save_npz(path, returns=ret, wall_s=time.perf_counter() - t0)
-    with np.load(path) as z:
-        return z["returns"]
+        returns = grid_eval.evaluate_cells(env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"])
+        _save_npz(path, returns=returns, wall_s=time.perf_counter() - t0, fingerprint=fingerprint)
+    return returns
 
 
 def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_only: bool = False) -> dict:
@@ -162,8 +192,9 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_on
         _say(f"{name}: {stages[name]:.1f} s")
         return result
 
-    if assemble_only and not (out / "eval" / "pd_alone.npz").exists():
-        raise FileNotFoundError(f"{out / 'eval' / 'pd_alone.npz'}: the PD-alone grid did not finish (assemble only)")
+    if assemble_only and load_current(out / "eval" / "pd_alone.npz", eval_fingerprint(cfg)) is None:
+        raise FileNotFoundError(f"{out / 'eval' / 'pd_alone.npz'}: no PD-alone grid for these eval settings "
+                                "(assemble only)")
     pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out))
     pd_grid = pd_returns.mean(-1)
     p_values, d_values, _ = _cells(cfg)
@@ -180,7 +211,7 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_on
             continue
         else:
             stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
-        if assemble_only and not (out / "eval" / f"{group}.npz").exists():
+        if assemble_only and load_current(out / "eval" / f"{group}.npz", eval_fingerprint(cfg, train_dir)) is None:
             _say(f"eval_{group}: not finished, left out (assemble only)")
             missing.append(group)
             continue
