@@ -8,6 +8,13 @@ max_grad_norm 0.5, Adam eps 1e-5, 1M steps, one Adam over both networks with one
 gradient-norm clip. Our default rollout is 8 envs x 256 steps (= 2,048) rather than
 baselines' 1 x 2,048: same batch and minibatches, more parallelism.
 
+Rewards are not normalised (a documented choice): baselines' run script wraps Gym's MuJoCo
+envs in ``VecNormalize`` (observations and rewards), but the thesis's env is its own and
+§4.2.4 says only "an adaptation of openAI's baseline code". We normalise observations
+only, so values are in return units (at most 1 / (1 - gamma) = 100 on BallTable, whose
+rewards are in [0, 1]) and the clipped value loss's ``clip_eps`` bounds how far V moves
+per update in those units.
+
 Observation statistics are frozen during an update (rollout, GAE and SGD all see the
 same normalisation, so the first epoch's ratio is exactly 1) and then merged with the
 rollout's raw observations. Everything numeric comes from ``hparams`` / ``env_params``
