@@ -91,6 +91,7 @@ def test_every_claim_holds_on_a_summary_built_to_satisfy_it():
     assert out["one_dof_trend"]["numbers"]["rho"] == pytest.approx(1.0)
     assert out["bad_hurts"]["numbers"]["dofs_holding"] == 5
     assert out["robot_robot_worse"]["numbers"]["diff"] == pytest.approx(255.0 - 322.0)
+    assert out["robot_robot_worse"]["numbers"]["diff_vs_none@4"] == pytest.approx(255.0 - 322.0)
     # the collaborator's own statistics come with the bimodality verdict: PD_GRID is a ramp in D
     pd = out["all_bimodal_in_D"]["numbers"]["pd_alone"]
     assert pd["eta2_D"] == pytest.approx(1.0) and pd["eta2_P"] == pytest.approx(0.0)

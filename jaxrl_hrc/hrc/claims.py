@@ -4,6 +4,9 @@ The thesis states its findings in words, from one seed per condition. Each check
 one sentence into a rule over the suite's figures (5 or more seeds); the rules are ours and
 are printed next to every verdict. Verdicts are "holds", "does not hold", "inconclusive"
 (a difference within two standard errors), or "not run" (the groups it needs are missing).
+Regimes at one DOF share each seed's network initialisation and start keys (common random
+numbers); the rules treat seeds of different regimes as independent, so a difference
+between regimes is judged conservatively.
 
 - **robot_alone** (§5.1.3, "Both the four and five DOF agents ... perform on par or even
   better than ... the best emulated human acting alone"): the ``none`` policy with the
@@ -31,7 +34,8 @@ are printed next to every verdict. Verdicts are "holds", "does not hold", "incon
   collaborator already has is not the policy's doing.
 - **robot_robot_worse** (§5.1.5, "two robots ... performs worse than the one acting alone in
   four and five DOF"): ``robot_robot``'s return is below the ``none`` 5-DOF policy's
-  return alone (human still), by more than two standard errors.
+  return alone (human still), by more than two standard errors (the issue's 5-DOF reading;
+  the same difference against ``none`` at 4 DOF is reported alongside).
 - **more_info_no_gain** (§5.1.6, "no major improvement of the reward"): ``more_info``'s mean
   grid return exceeds ``good`` at 5 DOF by less than 5 % of ``good``'s. A ``more_info``
   that is worse by more than two standard errors also satisfies this one-sided rule; the
@@ -227,8 +231,12 @@ def check_robot_robot_worse(summary) -> dict:
         return missing
     rr, alone = _alone_seed_means(runs[("robot_robot", 5)]), _alone_seed_means(runs[("none", 5)])
     diff, se = _mean_diff(rr, alone)
-    return _result("robot_robot_worse", thesis, rule, _diff_verdict(diff, se, want_negative=True),
-                   {"robot_robot": float(rr.mean()), "none@5_alone": float(alone.mean()), "diff": diff, "se": se})
+    numbers = {"robot_robot": float(rr.mean()), "none@5_alone": float(alone.mean()), "diff": diff, "se": se}
+    if ("none", 4) in runs:  # §5.1.5 names four DOF too; the issue's rule is the 5-DOF one
+        d4, se4 = _mean_diff(rr, _alone_seed_means(runs[("none", 4)]))
+        numbers.update({"none@4_alone": float(_alone_seed_means(runs[("none", 4)]).mean()),
+                        "diff_vs_none@4": d4, "se_vs_none@4": se4})
+    return _result("robot_robot_worse", thesis, rule, _diff_verdict(diff, se, want_negative=True), numbers)
 
 
 def check_more_info_no_gain(summary) -> dict:
