@@ -100,6 +100,25 @@ def test_grid_eval_equals_independent_per_cell_loop():
     assert np.ptp(got) > 0.1  # the cells and policies really differ
 
 
+def test_grid_eval_sampled_actions_keep_the_env_keys():
+    """deterministic=False samples the Gaussian with keys of its own: a vanishing log-std gives
+    the greedy returns (same starts, same collaborator), a wide one other returns."""
+    env = BallTable(dof=3, collaborator="pd")
+    params = env.default_params().replace(max_steps=25)
+    policies = _policies(env, params, 2)
+    cells = grid_eval.grid_cells([0.1, 1.25], [1.1], [grid_eval.ALONE])
+    greedy = grid_eval.evaluate_cells(env, params, policies, cells, 1.0, trials=2, seed=5)
+    sampled = jax.jit(grid_eval.make_cell_returns(env, params, grid_eval.sampled_act))
+    keys = grid_eval.start_keys(2, 5)
+
+    def with_log_std(value):
+        net = dict(policies.net, log_std=jnp.full_like(policies.net["log_std"], value))
+        return np.asarray(sampled(policies.replace(net=net), cells, 1.0, keys))
+
+    np.testing.assert_allclose(with_log_std(-30.0), greedy, rtol=1e-5, atol=1e-4)
+    assert np.max(np.abs(with_log_std(0.5) - greedy)) > 0.05
+
+
 def test_relative_figures_by_hand():
     pd = np.array([[100.0, 200.0], [300.0, 50.0]])
     seeds = np.array([[[110.0, 190.0], [300.0, 70.0]],
@@ -173,6 +192,16 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     exp = group_experiment(cfg, "dof2", suite_regimes(cfg.regimes, cfg.dofs))
     policies, env, params = final_policies(exp, tmp_path / "train" / "dof2")
     assert jax.tree_util.tree_leaves(policies.net)[0].shape[0] == 4  # 2 regimes x 2 seeds
+    # greedy vs sampled over the same grid: the greedy half reproduces the suite's own numbers
+    from scripts.hrc_eval_modes import main as eval_modes
+
+    assert eval_modes([str(tmp_path), "--group", "dof2", "--regimes", "one", "--trials", "2",
+                       "--out", str(tmp_path / "modes.json")]) == 0
+    modes = json.loads((tmp_path / "modes.json").read_text())
+    one = next(r for r in on_disk["runs"] if r["variant"] == "one")
+    assert modes["regimes"]["one"]["greedy"]["grid_mean"] == pytest.approx(one["final_return_mean"], abs=1e-3)
+    assert modes["pd_alone_grid_mean"] == pytest.approx(pd.mean(), abs=1e-3)
+    assert 0 <= modes["regimes"]["one"]["sampled"]["grid_mean"] <= 400
     # rerun: nothing is trained or evaluated again, the numbers are identical
     capsys.readouterr()
     again = run_suite(cfg, tmp_path, show_progress=False)

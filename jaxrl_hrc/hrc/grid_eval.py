@@ -12,8 +12,15 @@ The episode keys follow ``scripts/ball_table_pd_baseline.py`` exactly (trial key
 (tested) and every policy sees the PD-alone baseline's start positions. The ball's start
 depends only on the key, not on P, D (BallTable.reset_env), hence "same starts per cell".
 
-Policies act deterministically (the Gaussian mean), a choice: the thesis does not say,
-and a greedy policy makes the per-cell comparison with PD alone free of action noise.
+Policies act deterministically (the Gaussian mean) by default, a choice: the thesis does
+not say, and a greedy policy makes the per-cell comparison with PD alone free of action
+noise. ``deterministic=False`` samples the Gaussian instead, as baselines' ``model.step``
+(the thesis's PPO code base) does; the action key of a step is ``fold_in(step key, 1)``,
+so the env's own step keys, hence the start positions and the collaborator, are the same
+in both modes. Measured on the 2-DOF policies of the 1M-step CPU suite (regimes ``one`` and
+``all``, 5 seeds, 2 trials per cell; ``scripts/hrc_eval_modes.py``,
+``docs/results/raw/hrc_eval_modes_dof2_1m.json``): grid means greedy 236.9 / 327.4, sampled
+238.0 / 328.0 (s.e. 7-18), so the choice does not move these results.
 """
 from __future__ import annotations
 
@@ -47,8 +54,10 @@ def make_cell_returns(env, params, act_fn):
     """``fn(policies, cells [C, 2], v, keys [T, 2]) -> returns [B, C, T]``, jit-ready.
 
     ``policies``: a pytree with leading axis B, ``act_fn(policy, obs) -> action`` for one
-    policy. ``params``: the env params (P/D/v ranges are overwritten per cell).
+    policy, or ``act_fn(policy, obs, key)`` when ``act_fn.needs_key`` is set (a sampled
+    action). ``params``: the env params (P/D/v ranges are overwritten per cell).
     """
+    needs_key = getattr(act_fn, "needs_key", False)
 
     def episode(policy, p, d, v, key):
         prm = params.replace(P_lo=p, P_hi=p, D_lo=d, D_hi=d, v_lo=v, v_hi=v)
@@ -56,7 +65,8 @@ def make_cell_returns(env, params, act_fn):
 
         def body(carry, k):
             obs, state, ret, alive = carry
-            obs, state, r, term, _, _ = env.step(k, state, act_fn(policy, obs), prm)
+            a = act_fn(policy, obs, jax.random.fold_in(k, 1)) if needs_key else act_fn(policy, obs)
+            obs, state, r, term, _, _ = env.step(k, state, a, prm)
             ret = ret + jnp.where(alive, r, 0.0)
             return (obs, state, ret, alive & ~term), None
 
@@ -81,14 +91,25 @@ def policy_act(policy, obs):
     return act(policy, obs, jax.random.PRNGKey(0), True)
 
 
+def sampled_act(policy, obs, key):
+    """A sampled action of one PPO ``PolicyParams`` (clipped to the action space)."""
+    return act(policy, obs, key, False)
+
+
+sampled_act.needs_key = True
+
+
 def zero_act(env, params):
     """``act_fn`` of a robot holding still (the PD-alone baseline); its policy is ignored."""
     n = env.action_space(params).shape[0]
     return lambda policy, obs: jnp.zeros((n,), obs.dtype)
 
 
-def evaluate_cells(env, params, policies, cells, v: float, trials: int, seed: int = 0, act_fn=policy_act):
-    """Returns [B, C, T] (numpy) of ``policies`` at ``cells`` in one jit; see ``make_cell_returns``."""
+def evaluate_cells(env, params, policies, cells, v: float, trials: int, seed: int = 0, act_fn=None,
+                   deterministic: bool = True):
+    """Returns [B, C, T] (numpy) of ``policies`` at ``cells`` in one jit; see ``make_cell_returns``.
+    ``act_fn`` defaults to the policies' mean action (``deterministic``) or a sample."""
+    act_fn = act_fn or (policy_act if deterministic else sampled_act)
     fn = jax.jit(make_cell_returns(env, params, act_fn))
     return np.asarray(fn(policies, cells, v, start_keys(trials, seed)))
 

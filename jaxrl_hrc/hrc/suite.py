@@ -105,7 +105,8 @@ def eval_fingerprint(cfg: SuiteConfig, train_dir: Path | None = None) -> str:
     """What an evaluation file depends on: the ``eval`` settings and, for a trained group,
     its training config (so a group retrained differently in the same folder is evaluated
     again instead of reporting the old policies' grid)."""
-    meta = {"eval": cfg.eval}
+    # (PD alone has no policy, so how policies act is not part of its fingerprint)
+    meta = {"eval": cfg.eval if train_dir is not None else {k: v for k, v in cfg.eval.items() if k != "deterministic"}}
     if train_dir is not None:
         meta["train_config_sha256"] = hashlib.sha256((train_dir / "config.yaml").read_bytes()).hexdigest()
     return json.dumps(meta, sort_keys=True)
@@ -166,7 +167,8 @@ def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path):
         t0 = time.perf_counter()
         policies, env, params = final_policies(exp, train_dir)
         e = cfg.eval
-        returns = grid_eval.evaluate_cells(env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"])
+        returns = grid_eval.evaluate_cells(env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"],
+                                           deterministic=e["deterministic"])
         _save_npz(path, returns=returns, wall_s=time.perf_counter() - t0, fingerprint=fingerprint)
     return returns
 

@@ -43,6 +43,7 @@ EVAL_SCHEMA = {
     "trials": Field(int, 10, min=1, doc="episodes per cell, same starts in every cell"),
     "v": Field(float, 1.0, doc="goal angular speed during evaluation, rad/s"),
     "seed": Field(int, 0, min=0, doc="PRNGKey of the start positions"),
+    "deterministic": Field(bool, True, doc="policies act with their mean action; false: sampled actions"),
 }
 RUN_SCHEMA = {
     "chunks": Field(int, 10, min=1, doc="checkpointed chunks per training run"),
