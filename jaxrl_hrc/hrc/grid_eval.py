@@ -17,10 +17,11 @@ not say, and a greedy policy makes the per-cell comparison with PD alone free of
 noise. ``deterministic=False`` samples the Gaussian instead, as baselines' ``model.step``
 (the thesis's PPO code base) does; the action key of a step is ``fold_in(step key, 1)``,
 so the env's own step keys, hence the start positions and the collaborator, are the same
-in both modes. Measured on the 2-DOF policies of the 1M-step CPU suite (regimes ``one`` and
-``all``, 5 seeds, 2 trials per cell; ``scripts/hrc_eval_modes.py``,
-``docs/results/raw/hrc_eval_modes_dof2_1m.json``): grid means greedy 236.9 / 327.4, sampled
-238.0 / 328.0 (s.e. 7-18), so the choice does not move these results.
+in both modes. Measured on the 1M-step CPU suite's policies (regimes ``one`` and ``all``,
+5 seeds, 2 trials per cell; ``scripts/hrc_eval_modes.py``,
+``docs/results/raw/hrc_eval_modes_dof{2,5}_1m.json``): grid means greedy 236.9 / 327.4,
+sampled 238.0 / 328.0 at 2 DOF; greedy 244.9 / 368.7, sampled 242.4 / 368.8 at 5 DOF
+(s.e. 7-18), so the choice does not move these results.
 """
 from __future__ import annotations
 
