@@ -25,12 +25,8 @@ from jaxrl_hrc.hrc import grid_eval
 from jaxrl_hrc.hrc.regimes import by_group, suite_regimes
 from jaxrl_hrc.hrc.suite import _cells, final_policies
 from jaxrl_hrc.hrc.suite_config import group_experiment, load_suite
+from jaxrl_hrc.results import _mean_sem
 from jaxrl_hrc.run_info import device_name
-
-
-def _mean_sem(x):
-    x = np.asarray(x, np.float64)
-    return float(x.mean()), float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else 0.0
 
 
 def main(argv=None):

@@ -127,10 +127,12 @@ def load_current(path: Path, fingerprint: str):
     return None
 
 
-def _pd_alone(cfg: SuiteConfig, out: Path):
+def _pd_alone(cfg: SuiteConfig, out: Path, assemble_only: bool = False):
     path = out / "eval" / "pd_alone.npz"
     fingerprint = eval_fingerprint(cfg)
     returns = load_current(path, fingerprint)
+    if returns is None and assemble_only:
+        raise FileNotFoundError(f"{path}: no PD-alone grid for these eval settings (assemble only)")
     if returns is None:
         t0 = time.perf_counter()
         p_values, d_values, cells = _cells(cfg)
@@ -160,10 +162,11 @@ def _work_times(out: Path, groups) -> dict:
     return times
 
 
-def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path):
+def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path, assemble_only: bool = False):
+    """The group's grid returns: reused if current, else evaluated (None when ``assemble_only``)."""
     fingerprint = eval_fingerprint(cfg, train_dir)
     returns = load_current(path, fingerprint)
-    if returns is None:
+    if returns is None and not assemble_only:
         t0 = time.perf_counter()
         policies, env, params = final_policies(exp, train_dir)
         e = cfg.eval
@@ -194,10 +197,7 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_on
         _say(f"{name}: {stages[name]:.1f} s")
         return result
 
-    if assemble_only and load_current(out / "eval" / "pd_alone.npz", eval_fingerprint(cfg)) is None:
-        raise FileNotFoundError(f"{out / 'eval' / 'pd_alone.npz'}: no PD-alone grid for these eval settings "
-                                "(assemble only)")
-    pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out))
+    pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out, assemble_only))
     pd_grid = pd_returns.mean(-1)
     p_values, d_values, _ = _cells(cfg)
     groups = by_group(suite_regimes(cfg.regimes, cfg.dofs))
@@ -213,13 +213,14 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_on
             continue
         else:
             stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
-        if assemble_only and load_current(out / "eval" / f"{group}.npz", eval_fingerprint(cfg, train_dir)) is None:
+        returns = stage(f"eval_{group}", lambda: _evaluate_group(cfg, exp, train_dir, out / "eval" / f"{group}.npz",
+                                                                 assemble_only))
+        if returns is None:
             _say(f"eval_{group}: not finished, left out (assemble only)")
             missing.append(group)
             continue
         train_summary = json.loads((train_dir / "summary.json").read_text())
         devices.append(train_summary.get("device"))
-        returns = stage(f"eval_{group}", lambda: _evaluate_group(cfg, exp, train_dir, out / "eval" / f"{group}.npz"))
         split = split_returns(returns, len(regimes), cfg.seeds, cfg.eval["n_p"], cfg.eval["n_d"])
         for i, (r, (grid, alone)) in enumerate(zip(regimes, split)):
             runs.append(regime_run(r, grid, alone, pd_grid, p_values, d_values, train_summary["runs"][i]))

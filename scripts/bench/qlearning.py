@@ -36,6 +36,7 @@ import numpy as np
 import envs_mjx
 from jaxrl_hrc import qlearning as ql
 from jaxrl_hrc import qlearning_fused as qf
+from jaxrl_hrc.atomic import atomic_write_json
 
 SECTOR = 32  # bytes, GPU L2/HBM access granularity
 
@@ -214,10 +215,7 @@ def main(argv=None):
                    env="MountainCar3D", config=dict(n_tilings=16, tiles_per_dim=10, **{k: f.default for k, f in ql.HPARAM_SCHEMA.items()}),
                    results=results, fused_check=checks, notes=NOTES)
         os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-        tmp = args.out + ".tmp"
-        with open(tmp, "w") as f:
-            json.dump(out, f, indent=1)
-        os.replace(tmp, args.out)
+        atomic_write_json(args.out, out)
 
     for table_size in args.table_sizes or ([0] if args.small else [0, 4096]):
         for n in seeds:
