@@ -137,7 +137,7 @@ def bench_fused(n_seeds: int, table_size: int, steps: int, repeats: int, env, pa
     if need > memory_limit():
         return dict(row, skipped=f"needs ~{need / 2**30:.1f} GiB, limit {memory_limit() / 2**30:.1f} GiB")
     hp = ql.resolve_hparams({})
-    carry = jax.jit(lambda k: qf.init_carry(spec, k))(jnp.arange(n_seeds, dtype=jnp.uint32) * 2654435761 + 1)
+    carry = jax.jit(lambda k: qf.init_carry(spec, k))(jnp.arange(n_seeds, dtype=jnp.uint32) * jnp.uint32(2654435761) + jnp.uint32(1))
     run = jax.jit(qf.make_fused(spec), donate_argnums=0)
     t0 = time.perf_counter()
     try:

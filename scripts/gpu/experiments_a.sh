@@ -24,11 +24,13 @@ fi
 # 3. GPU: the HRC suite's training groups (no plots here), in four processes
 rm -f /tmp/hrc_[ABCD].yaml
 python3 - "$HRC_CONFIG" <<'PY'
-import sys, yaml
+import json, os, sys, yaml
 base = yaml.safe_load(open(sys.argv[1]))
 base["run"]["plots"] = False
 five = ["none", "one", "good", "all", "bad"]
 parts = {"A": ([2, 3], five), "B": ([4, 5], five), "C": ([6], five + ["robot_robot"]), "D": ([5], ["more_info"])}
+if os.environ.get("HRC_PARTS"):  # e.g. '{"A": [[4], ["none"]]}': other processes (letters A-D)
+    parts = {k: tuple(v) for k, v in json.loads(os.environ["HRC_PARTS"]).items()}
 for k, (dofs, regimes) in parts.items():  # only what the config asks for; a part left empty is not run
     dofs = [d for d in dofs if d in base.get("dofs", dofs)]
     regimes = [r for r in regimes if r in base.get("regimes", regimes)]
@@ -38,7 +40,7 @@ PY
 for k in A B C D; do [ -f /tmp/hrc_$k.yaml ] && job hrc_$k 0-15 $GPU python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
 # 4. GPU: per-step latency at 20 seeds (while the suite compiles on the CPU cores; a rough A/B), default XLA flags vs WHILE loops as CUDA-graph command buffers
-for mode in default cmdbuf; do
+for mode in $([ "${SKIP_LATENCY:-0}" = 1 ] || echo default cmdbuf); do  # SKIP_LATENCY=1: not this time
   flags=""; [ $mode = cmdbuf ] && flags="--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,CUDNN,WHILE,CONDITIONAL"
   XLA_FLAGS="$flags" JAX_PLATFORMS=$GPU taskset -c 0-15 timeout 45 python3 scripts/bench/step_latency.py \
     configs/idrrl_swimmer3.yaml q --steps 10000 > $R/logs/latency_$mode.log 2>&1

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Device call (session 6): the fused Q-learning kernel next to lax.scan (bench call C's
+# qlearning_fused.json, which failed on the card in call 1), then the HRC suite groups that the
+# CPU run in runs/hrc_1m_cpu has not reached yet (DOF 4, robot_robot, more_info), one process
+# each: the suite's GPU wall time per group, and trained groups the CPU run can take over.
+# Carry .site and .cache_demos. Results: $OUT/bench/r.tar.xz.NN and $OUT/r.tar.xz.NN.
+set -u
+T_ALL=${LIMIT:-540}; S=$(date +%s)
+LIMIT=${LIMIT_FUSED:-100} ONLY=qlearning_fused.json bash scripts/gpu/bench_c.sh
+mkdir -p "$OUT/bench" && mv "$OUT"/r.tar.xz.* "$OUT/bench/"; rm -rf /tmp/r
+five='["none", "one", "good", "all", "bad"]'
+LIMIT=$(( T_ALL - ($(date +%s) - S) )) SKIP_LATENCY=1 \
+  HRC_PARTS="{\"A\": [[4], $five], \"B\": [[5], [\"robot_robot\"]], \"C\": [[5], [\"more_info\"]]}" \
+  bash scripts/gpu/experiments_a.sh
