@@ -43,3 +43,31 @@ def test_old_raw_files_without_impl_still_collect(tmp_path):
     q = {e["name"]: e for e in _run_all().collect(tmp_path, {})}["qlearning_mc3d"]
     assert q["steps_per_s"] == 1.3e8 and q["notes"].startswith("xla_scan")
     assert q["fraction_of_bandwidth"] is None  # no bandwidth measured in the same run
+
+
+def test_entries_carry_the_measuring_machines_versions(tmp_path):
+    """collect runs on another machine than the GPU that measured: the entry's versions are the
+    ones stamped into the raw file there, or, for an unstamped file, its jax version and a note."""
+    mod = _run_all()
+    gpu = {"jax": "0.11.2", "python": "3.12.3"}
+    (tmp_path / "ball_table.json").write_text(json.dumps(
+        {"device": "NVIDIA H100 80GB HBM3", "physics": {}, "versions": gpu, "date": "2026-12-01",
+         "rows": [{"batch": 8192, "env_steps_per_s": 1.2e6, "compile_plus_first_run_s": 17.0}]}))
+    (tmp_path / "qlearning.json").write_text(json.dumps(
+        {"device": "NVIDIA H100 80GB HBM3", "jax_version": "0.9.9", "results": [_row("xla_scan", 4096, 1.3e8)]}))
+    entries = {e["name"]: e for e in mod.collect(tmp_path, {})}
+    assert entries["ball_table_env"]["versions"] == gpu and entries["ball_table_env"]["date"] == "2026-12-01"
+    q = entries["qlearning_mc3d"]["versions"]
+    assert q["jax"] == "0.9.9" and "only the jax version" in q["note"]
+
+
+def test_stamp_adds_versions_once(tmp_path):
+    mod = _run_all()
+    p = tmp_path / "x.json"
+    p.write_text(json.dumps({"device": "d", "versions": {"jax": "old"}}))
+    mod.stamp(p)
+    assert json.loads(p.read_text())["versions"] == {"jax": "old"}  # kept: written where it was measured
+    q = tmp_path / "y.json"
+    q.write_text(json.dumps({"device": "d"}))
+    mod.stamp(q)
+    assert "jax" in json.loads(q.read_text())["versions"] and "date" in json.loads(q.read_text())

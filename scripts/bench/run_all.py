@@ -12,6 +12,7 @@ run, on the same card, as ours.
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import subprocess
 import sys
@@ -54,14 +55,42 @@ def _best(rows, impl=None, key="steps_per_s", **match):
     return max(rows, key=lambda r: r[key]) if rows else None
 
 
+def stamp(path: Path) -> None:
+    """Record, in a raw file just written, the versions and date of the machine that measured it
+    (``collect`` often runs later on another machine, whose versions would be wrong)."""
+    from jaxrl_hrc.atomic import atomic_write_json
+    from jaxrl_hrc.run_info import versions
+
+    if path.exists():
+        d = json.loads(path.read_text())
+        d.setdefault("versions", versions())
+        d.setdefault("date", datetime.date.today().isoformat())
+        atomic_write_json(path, d)
+
+
+def _measured(raw_file: dict) -> dict:
+    """The versions and date a raw file recorded where it was measured; files from before
+    ``stamp`` say only their jax version, and the entry says so."""
+    if "versions" in raw_file:
+        return {"versions": raw_file["versions"], "date": raw_file.get("date")}
+    jax_v = raw_file.get("jax") or raw_file.get("jax_version")
+    return {"versions": {"jax": jax_v, "note": "only the jax version was recorded where this was measured"}}
+
+
 def collect(raw: Path, old: dict) -> list[dict]:
-    from jaxrl_hrc.bench import entry
+    from jaxrl_hrc.bench import entry as _entry
+
+    def entry(*a, **kw):  # the collector's machine is not the measuring one: versions come from the raw file
+        e = _entry(*a, **kw)
+        e.update({k: v for k, v in _measured(src).items() if v})
+        return e
 
     entries = {e["name"]: e for e in old.get("entries", [])}
     load = lambda name: json.loads((raw / name).read_text()) if (raw / name).exists() else None  # noqa: E731
     bw = load("bandwidth.json")
     mc = load("mountain_car.json")
     if mc:
+        src = mc
         ours = _best(mc["results"], "envs_mjx")
         peer = _best(mc["results"], "gymnax", batch=ours["batch"])
         ratios = {r["batch"]: round(r["steps_per_s"] / p["steps_per_s"], 3) for r in mc["results"] if r["impl"] == "envs_mjx"
@@ -72,6 +101,7 @@ def collect(raw: Path, old: dict) -> list[dict]:
                                            device=mc["device"])
     sw = load("swimmer.json")
     if sw:
+        src = sw
         ours = _best(sw["results"], "jax_coulom", n_links=6)
         peer = _best(sw["results"], "mjx_capsule")
         entries["swimmer6_env"] = dict(entry("swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
@@ -81,6 +111,7 @@ def collect(raw: Path, old: dict) -> list[dict]:
                                        device=sw["device"])
     bt = load("ball_table.json")
     if bt:
+        src = bt
         row = max(bt["rows"], key=lambda r: r["env_steps_per_s"])
         entries["ball_table_env"] = dict(entry("ball_table_env", row["batch"], row["env_steps_per_s"],
                                                row["compile_plus_first_run_s"], notes=f"random actions, physics {bt['physics']}"),
@@ -91,6 +122,7 @@ def collect(raw: Path, old: dict) -> list[dict]:
     check = (qf or {}).get("fused_check")
     ql = ql or qf
     if ql:
+        src = qf if qf and qf["device"] == ql["device"] and "versions" in qf else ql
         row = _best(ql["results"], key="agent_steps_per_s")
         frac = None
         if bw and bw["device"] == ql["device"]:
@@ -109,6 +141,7 @@ def collect(raw: Path, old: dict) -> list[dict]:
             fraction_of_bandwidth=frac), device=ql["device"])
     pb = load("ppo_vs_brax.json")
     if pb and "ours" in pb:
+        src = pb
         brax = pb.get("brax", {})
         entries["ppo_ball_table"] = dict(entry(
             "ppo_ball_table", pb.get("settings", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
@@ -161,6 +194,7 @@ def main():
             res = subprocess.run(["timeout", str(limit), sys.executable, *cmd, "--out", str(raw / name)] +
                                  (["--raw", str(raw)] if name == "bandwidth.json" else []), cwd=ROOT)
             print(f"[{name}] rc={res.returncode} {time.time() - t0:.0f}s (limit {limit} s)", flush=True)
+            stamp(raw / name)
     out = Path(args.out)
     old = json.loads(out.read_text()) if out.exists() else {}
     from jaxrl_hrc.atomic import atomic_write_json
