@@ -77,6 +77,13 @@ def _measured(raw_file: dict) -> dict:
     return {"versions": {"jax": jax_v, "note": "only the jax version was recorded where this was measured"}}
 
 
+def _pm(d: dict) -> str:
+    """'mean ± s.e.' of an evaluation record, or '?' when it has none."""
+    if d.get("eval_return_mean") is None:
+        return "?"
+    return f"{d['eval_return_mean']:.2f} ± {d.get('eval_return_sem', float('nan')):.2f}"
+
+
 def collect(raw: Path, old: dict) -> list[dict]:
     from jaxrl_hrc.bench import entry as _entry
 
@@ -145,7 +152,10 @@ def collect(raw: Path, old: dict) -> list[dict]:
         brax = pb.get("brax", {})
         entries["ppo_ball_table"] = dict(entry(
             "ppo_ball_table", pb.get("settings", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
-            notes=f"equal env steps; ours eval {pb['ours'].get('eval_return_mean')}, brax eval {brax.get('eval_return_mean')}",
+            notes=f"{pb['ours'].get('env_steps')} env steps each, settings {pb.get('settings')}; greedy return by the "
+                  f"same evaluator: ours {_pm(pb['ours'])}, brax {_pm(brax)}; wall with compile: ours "
+                  f"{pb['ours'].get('wall_s', float('nan')):.0f} s, brax {brax.get('wall_s', float('nan')):.0f} s; "
+                  f"raw/ppo_vs_brax.json",
             peer="brax ppo", peer_steps_per_s=brax.get("steps_per_s")), device=pb.get("device"))
     return list(entries.values())
 
