@@ -8,7 +8,7 @@ set -u
 T_ALL=${LIMIT:-540}; S=$(date +%s)
 LIMIT=${LIMIT_FUSED:-100} ONLY=qlearning_fused.json bash scripts/gpu/bench_c.sh
 mkdir -p "$OUT/bench" && mv "$OUT"/r.tar.xz.* "$OUT/bench/"; rm -rf /tmp/r
+# HRC_PARTS='' (empty): the whole suite in experiments_a.sh's four processes (its GPU wall time)
 five='["none", "one", "good", "all", "bad"]'
-LIMIT=$(( T_ALL - ($(date +%s) - S) )) SKIP_LATENCY=1 \
-  HRC_PARTS="{\"A\": [[4], $five], \"B\": [[5], [\"robot_robot\"]], \"C\": [[5], [\"more_info\"]]}" \
-  bash scripts/gpu/experiments_a.sh
+export HRC_PARTS=${HRC_PARTS-"{\"A\": [[4], $five], \"B\": [[5], [\"robot_robot\"]], \"C\": [[5], [\"more_info\"]]}"}
+LIMIT=$(( T_ALL - ($(date +%s) - S) )) SKIP_LATENCY=1 bash scripts/gpu/experiments_a.sh
