@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import os
 import subprocess
 import sys
 import time
@@ -32,6 +33,14 @@ WORKLOADS = {  # raw file -> (command, seconds)
     "qlearning_fused.json": (["scripts/bench/qlearning.py", "--seeds", "4096", "--table-sizes", "4096",
                               "--fused-seeds", "4096"], 240),
     "ppo_vs_brax.json": (["scripts/bench/ppo_vs_brax.py", "--total-steps", "1000000"], 400),
+    # lax.scan Q-learning with the loop as a CUDA graph (XLA command buffers incl. WHILE): at
+    # 4,096 seeds a step is ~30 us of ~10 small kernels, so launch overhead may be most of it
+    "qlearning_cmdbuf.json": (["scripts/bench/qlearning.py", "--seeds", "4096", "16384", "--table-sizes", "4096",
+                               "--fused-seeds"], 120),
+}
+WORKLOAD_ENV = {  # extra environment of a workload's subprocess
+    "qlearning_cmdbuf.json": {"XLA_FLAGS": "--xla_gpu_enable_command_buffer=FUSION,CUBLAS,CUBLASLT,CUSTOM_CALL,"
+                                           "CUDNN,WHILE,CONDITIONAL"},
 }
 
 
@@ -202,7 +211,8 @@ def main():
                     continue
             t0 = time.time()
             res = subprocess.run(["timeout", str(limit), sys.executable, *cmd, "--out", str(raw / name)] +
-                                 (["--raw", str(raw)] if name == "bandwidth.json" else []), cwd=ROOT)
+                                 (["--raw", str(raw)] if name == "bandwidth.json" else []), cwd=ROOT,
+                                 env={**os.environ, **WORKLOAD_ENV.get(name, {})})
             print(f"[{name}] rc={res.returncode} {time.time() - t0:.0f}s (limit {limit} s)", flush=True)
             stamp(raw / name)
     out = Path(args.out)

@@ -7,5 +7,5 @@ set -u
 source scripts/gpu/common.sh
 python3 scripts/bench/run_all.py --raw $R/raw --out $R/benchmarks.json --budget $(( $(left) - 15 )) \
   --ppo-steps ${PPO_STEPS:-1000000} \
-  --only ${ONLY:-bandwidth.json qlearning_fused.json ppo_vs_brax.json mountain_car.json qlearning.json ball_table.json} 2>&1 | tee $R/logs/run_all.log
+  --only ${ONLY:-bandwidth.json qlearning_fused.json qlearning_cmdbuf.json ppo_vs_brax.json mountain_car.json qlearning.json ball_table.json} 2>&1 | tee $R/logs/run_all.log
 pack
