@@ -141,6 +141,27 @@ def test_claims_fail_or_are_inconclusive_when_the_numbers_say_so():
     assert by_name(claims.check_claims(pd_low))["robot_alone"]["verdict"] == "does not hold"
 
 
+def test_count_rules_are_decided_on_a_partial_suite_once_the_missing_dofs_cannot_change_them():
+    """bad_hurts needs 4 of 5 DOFs: with DOF 4 missing, 4 holding DOFs decide it; 3 holding leave
+    it open (DOF 4 could make 4); 2 holding and 2 failing decide it against. The numbers say
+    which groups were missing."""
+    two_zones = np.where(D[None, :] <= 0.55, 300.0, 100.0) * np.ones((10, 1))
+    runs = [r for r in full_runs(all_grid=two_zones) if r["extra"]["dof"] != 4]
+    out = by_name(claims.check_claims(summary(runs)))
+    assert out["bad_hurts"]["verdict"] == "holds" and out["bad_hurts"]["numbers"]["dofs_holding"] == 4
+    assert out["bad_hurts"]["numbers"]["missing"] == ["bad@4", "one@4", "good@4"]
+    assert out["all_bimodal_in_D"]["verdict"] == "holds" and out["all_bimodal_in_D"]["numbers"]["missing"] == ["all@4"]
+    assert out["robot_alone"]["verdict"] == "not run"  # needs none@4 itself
+
+    def bad_at(levels):  # bad's level per DOF present (one/good's level there: no worse; -80: clearly worse)
+        return [run("bad", r["extra"]["dof"], seeds_of(levels[r["extra"]["dof"]])) if r["variant"] == "bad" else r
+                for r in runs]
+    open_ = by_name(claims.check_claims(summary(bad_at({2: -80, 3: -80, 5: -80, 6: 30}))))["bad_hurts"]
+    assert open_["verdict"] == "not run" and open_["numbers"]["dofs_holding"] == 3
+    lost = by_name(claims.check_claims(summary(bad_at({2: -80, 3: -80, 5: 10, 6: 30}))))["bad_hurts"]
+    assert lost["verdict"] == "does not hold" and lost["numbers"]["dofs_holding"] == 2
+
+
 def test_missing_groups_are_reported_not_run_and_the_page_renders():
     runs = [run("none", 2, seeds_of(0)), run("one", 2, seeds_of(5))]
     results = by_name(claims.check_claims(summary(runs)))

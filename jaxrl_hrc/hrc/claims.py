@@ -4,6 +4,8 @@ The thesis states its findings in words, from one seed per condition. Each check
 one sentence into a rule over the suite's figures (5 or more seeds); the rules are ours and
 are printed next to every verdict. Verdicts are "holds", "does not hold", "inconclusive"
 (a difference within two standard errors), or "not run" (the groups it needs are missing).
+The two "at >= n of the DOFs" rules are decided on a partial suite once the missing DOFs can
+no longer change them (their numbers then list what is missing).
 Regimes at one DOF share each seed's network initialisation and start keys (common random
 numbers); the rules treat seeds of different regimes as independent, so a difference
 between regimes is judged conservatively.
@@ -182,45 +184,66 @@ def check_one_6dof_every_cell(summary) -> dict:
                     "worst_relative": float((mean - pd).min())})
 
 
+def _count_verdict(n_hold: int, n_missing: int, need: int) -> str:
+    """A rule "at >= need of the DOFs" on the DOFs present: decided once the missing ones can no
+    longer change it (``need`` reached, or out of reach even if every missing DOF held)."""
+    if n_hold >= need:
+        return "holds"
+    if n_hold + n_missing < need:
+        return "does not hold"
+    return "not run"
+
+
+def _per_dof(summary, claim, thesis, rule, need_per_dof, need: int, judge) -> dict:
+    """Apply ``judge(runs, dof) -> (holds, numbers)`` at every DOF whose groups are all present;
+    the verdict counts them (``_count_verdict``), and the numbers name the missing groups."""
+    runs = _runs(summary)
+    numbers, n_hold, missing, n_missing = {}, 0, [], 0
+    for d in PD_DOFS:
+        absent = [(v, d) for v in need_per_dof if (v, d) not in runs]
+        if absent:
+            missing += [f"{v}@{d}" for v, d in absent]
+            n_missing += 1
+            continue
+        ok, numbers[f"dof{d}"] = judge(runs, d)
+        n_hold += ok
+    out = {"dofs_holding": n_hold, **numbers}
+    if missing:
+        out["missing"] = missing
+    return _result(claim, thesis, rule, _count_verdict(n_hold, n_missing, need), out)
+
+
 def check_bad_hurts(summary) -> dict:
     thesis = "§5.1.4: bad training partners hurt"
     rule = "at >= 4 of 5 DOFs, bad's mean grid return < mean(one, good) by > 2 s.e."
-    need = [(v, d) for d in PD_DOFS for v in ("bad", "one", "good")]
-    runs, missing = _lookup(summary, "bad_hurts", thesis, rule, need)
-    if missing:
-        return missing
-    numbers, n_hold = {}, 0
-    for d in PD_DOFS:
+
+    def judge(runs, d):
         bad = _seed_means(runs[("bad", d)])
         ref = np.concatenate([_seed_means(runs[("one", d)]), _seed_means(runs[("good", d)])])
         diff, se = _mean_diff(bad, ref)
         v = _diff_verdict(diff, se, want_negative=True)
-        n_hold += v == "holds"
-        numbers[f"dof{d}"] = {"bad": float(bad.mean()), "one_good": float(ref.mean()), "diff": diff, "se": se,
+        return v == "holds", {"bad": float(bad.mean()), "one_good": float(ref.mean()), "diff": diff, "se": se,
                               "verdict": v}
-    return _result("bad_hurts", thesis, rule, "holds" if n_hold >= 4 else "does not hold",
-                   {"dofs_holding": n_hold, **numbers})
+
+    return _per_dof(summary, "bad_hurts", thesis, rule, ("bad", "one", "good"), 4, judge)
 
 
 def check_all_bimodal_in_d(summary) -> dict:
     thesis = "§5.1.4: training over all collaborators gives bimodal returns, split along D"
     rule = ("at >= 3 of 5 DOFs: bimodality coefficient of all's 100 cell returns > 5/9 and eta2(D) > eta2(P) "
             "(PD alone's own values shown for context)")
-    runs, missing = _lookup(summary, "all_bimodal_in_D", thesis, rule, [("all", d) for d in PD_DOFS])
-    if missing:
-        return missing
-    numbers, n_hold = {}, 0
-    for d in PD_DOFS:
+
+    def judge(runs, d):
         grid = np.asarray(runs[("all", d)]["extra"]["grid_return_mean"], np.float64)
         bc, e_p, e_d = bimodality_coefficient(grid), eta_squared(grid, 0), eta_squared(grid, 1)
         ok = bool(bc > 5 / 9 and e_d > e_p)
-        n_hold += ok
-        numbers[f"dof{d}"] = {"bimodality": bc, "eta2_P": e_p, "eta2_D": e_d, "holds": ok}
+        return ok, {"bimodality": bc, "eta2_P": e_p, "eta2_D": e_d, "holds": ok}
+
+    out = _per_dof(summary, "all_bimodal_in_D", thesis, rule, ("all",), 3, judge)
     pd = np.asarray(summary["pd_alone"]["grid_return_mean"], np.float64)
-    numbers["pd_alone"] = {"bimodality": bimodality_coefficient(pd), "eta2_P": eta_squared(pd, 0),
-                           "eta2_D": eta_squared(pd, 1)}
-    return _result("all_bimodal_in_D", thesis, rule, "holds" if n_hold >= 3 else "does not hold",
-                   {"dofs_holding": n_hold, **numbers})
+    out["numbers"]["pd_alone"] = {"bimodality": bimodality_coefficient(pd), "eta2_P": eta_squared(pd, 0),
+                                  "eta2_D": eta_squared(pd, 1)}
+    return out
 
 
 def check_robot_robot_worse(summary) -> dict:
