@@ -59,6 +59,7 @@ def test_entries_carry_the_measuring_machines_versions(tmp_path):
     assert entries["ball_table_env"]["versions"] == gpu and entries["ball_table_env"]["date"] == "2026-12-01"
     q = entries["qlearning_mc3d"]["versions"]
     assert q["jax"] == "0.9.9" and "only the jax version" in q["note"]
+    assert entries["qlearning_mc3d"]["date"] is None  # not recorded where it was measured
 
 
 def test_stamp_adds_versions_once(tmp_path):

@@ -83,7 +83,8 @@ def _measured(raw_file: dict) -> dict:
     if "versions" in raw_file:
         return {"versions": raw_file["versions"], "date": raw_file.get("date")}
     jax_v = raw_file.get("jax") or raw_file.get("jax_version")
-    return {"versions": {"jax": jax_v, "note": "only the jax version was recorded where this was measured"}}
+    return {"versions": {"jax": jax_v, "note": "only the jax version was recorded where this was measured"},
+            "date": None}  # not recorded either
 
 
 def _pm(d: dict) -> str:
@@ -96,40 +97,35 @@ def _pm(d: dict) -> str:
 def collect(raw: Path, old: dict) -> list[dict]:
     from jaxrl_hrc.bench import entry as _entry
 
-    def entry(*a, **kw):  # the collector's machine is not the measuring one: versions come from the raw file
-        e = _entry(*a, **kw)
-        e.update({k: v for k, v in _measured(src).items() if v})
-        return e
+    def entry(src: dict, *a, **kw):  # versions and date of the machine that measured ``src``, not this one
+        return {**_entry(*a, **kw), **_measured(src)}
 
     entries = {e["name"]: e for e in old.get("entries", [])}
     load = lambda name: json.loads((raw / name).read_text()) if (raw / name).exists() else None  # noqa: E731
     bw = load("bandwidth.json")
     mc = load("mountain_car.json")
     if mc:
-        src = mc
         ours = _best(mc["results"], "envs_mjx")
         peer = _best(mc["results"], "gymnax", batch=ours["batch"])
         ratios = {r["batch"]: round(r["steps_per_s"] / p["steps_per_s"], 3) for r in mc["results"] if r["impl"] == "envs_mjx"
                   for p in mc["results"] if p["impl"] == "gymnax" and p["batch"] == r["batch"]}
-        entries["mountain_car_env"] = dict(entry("mountain_car_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
+        entries["mountain_car_env"] = dict(entry(mc, "mountain_car_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
                                                  notes=f"MountainCar2D random actions, auto-reset; ours/gymnax by batch: {ratios}",
                                                  peer="gymnax MountainCar-v0", peer_steps_per_s=peer and peer["steps_per_s"]),
                                            device=mc["device"])
     sw = load("swimmer.json")
     if sw:
-        src = sw
         ours = _best(sw["results"], "jax_coulom", n_links=6)
         peer = _best(sw["results"], "mjx_capsule")
-        entries["swimmer6_env"] = dict(entry("swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
+        entries["swimmer6_env"] = dict(entry(sw, "swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
                                              notes=f"6-link Coulom swimmer control steps (0.02 s = 8 Euler substeps), solver {ours['solver']}; "
                                                    f"peer: MJX 6-link capsule swimmer, 10 x 0.002 s per control step, batch {peer and peer['batch']}",
                                              peer="MJX 6-link swimmer", peer_steps_per_s=peer and peer["steps_per_s"]),
                                        device=sw["device"])
     bt = load("ball_table.json")
     if bt:
-        src = bt
         row = max(bt["rows"], key=lambda r: r["env_steps_per_s"])
-        entries["ball_table_env"] = dict(entry("ball_table_env", row["batch"], row["env_steps_per_s"],
+        entries["ball_table_env"] = dict(entry(bt, "ball_table_env", row["batch"], row["env_steps_per_s"],
                                                row["compile_plus_first_run_s"], notes=f"random actions, physics {bt['physics']}"),
                                          device=bt["device"])
     ql, qf = load("qlearning.json"), load("qlearning_fused.json")
@@ -138,7 +134,6 @@ def collect(raw: Path, old: dict) -> list[dict]:
     check = (qf or {}).get("fused_check")
     ql = ql or qf
     if ql:
-        src = qf if qf and qf["device"] == ql["device"] and "versions" in qf else ql
         row = _best(ql["results"], key="agent_steps_per_s")
         frac = None
         if bw and bw["device"] == ql["device"]:
@@ -148,8 +143,9 @@ def collect(raw: Path, old: dict) -> list[dict]:
         xla = _best(ql["results"], "xla_scan", key="agent_steps_per_s", n_seeds=row["n_seeds"], table_size=4096)
         vs = (f"; fused/lax.scan at {row['n_seeds']} seeds, hashed 4,096: "
               f"{fused['agent_steps_per_s'] / xla['agent_steps_per_s']:.1f}x") if fused and xla else ""
+        src = qf if qf and qf["device"] == ql["device"] and "versions" in qf else ql
         entries["qlearning_mc3d"] = dict(entry(
-            "qlearning_mc3d", row["n_seeds"], row["agent_steps_per_s"], row["compile_s"],
+            src, "qlearning_mc3d", row["n_seeds"], row["agent_steps_per_s"], row["compile_s"],
             notes=f"{impl}, table_size={row['table_size']} ({'hashed' if row['hashed'] else 'dense'}), "
                   f"{row['bytes_per_agent_step']} bytes/agent-step (logical, 32-B sectors){vs}"
                   f"{f'; fused kernel vs its reference on this card: {check}' if check else ''}; scaling in raw/qlearning.json",
@@ -157,10 +153,9 @@ def collect(raw: Path, old: dict) -> list[dict]:
             fraction_of_bandwidth=frac), device=ql["device"])
     pb = load("ppo_vs_brax.json")
     if pb and "ours" in pb:
-        src = pb
         brax = pb.get("brax", {})
         entries["ppo_ball_table"] = dict(entry(
-            "ppo_ball_table", pb.get("settings", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
+            pb, "ppo_ball_table", pb.get("settings", {}).get("num_envs"), pb["ours"]["steps_per_s"], pb["ours"]["compile_s"],
             notes=f"{pb['ours'].get('env_steps')} env steps each, settings {pb.get('settings')}; greedy return by the "
                   f"same evaluator: ours {_pm(pb['ours'])}, brax {_pm(brax)}; wall with compile: ours "
                   f"{pb['ours'].get('wall_s', float('nan')):.0f} s, brax {brax.get('wall_s', float('nan')):.0f} s; "
