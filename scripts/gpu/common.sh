@@ -7,7 +7,9 @@ T0=$(date +%s)
 LIMIT=${LIMIT:-540}                      # seconds after T0 by which every job must have stopped
 left() { echo $(( LIMIT - ($(date +%s) - T0) )); }
 mkdir -p /tmp/site
-if [ -f .site/siteX.tar.xz ]; then     # experiments: carry .site (pyarrow included, no brax)
+if [ "${NO_BUNDLE:-0}" = 1 ]; then     # a dry run on the CPU machine: its own environment
+  :
+elif [ -f .site/siteX.tar.xz ]; then     # experiments: carry .site (pyarrow included, no brax)
   tar xJf .site/siteX.tar.xz -C /tmp/site || { echo "bundle unpack failed"; exit 1; }
   if [ -f .site/benchX.tar.xz ]; then  # the benchmark peers (brax, gymnax), when carried too
     tar xJf .site/benchX.tar.xz -C /tmp/site || { echo "peer bundle unpack failed"; exit 1; }
@@ -37,4 +39,12 @@ pack() {  # everything under $R but the tabular checkpoints (GBs), xz-compressed
   # (the HRC suite's PPO checkpoints, about 6 MB compressed per group, let a later call resume it)
   (cd /tmp && tar cf - --exclude='r/swimmer6/*/checkpoints' --exclude='r/gen_sw3/*/checkpoints' r | xz -T0 -6 > /tmp/r.tar.xz) && split -b 15M -d /tmp/r.tar.xz "$OUT/r.tar.xz."
   ls -la "$OUT"
+}
+mps_start() {  # MPS, so that several processes' small kernels overlap on the GPU (else time slicing)
+  export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps CUDA_MPS_LOG_DIRECTORY=/tmp/mps_log; mkdir -p /tmp/mps /tmp/mps_log
+  if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 30 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
+    echo "MPS on" >> $R/mps.txt
+  else
+    echo quit | nvidia-cuda-mps-control 2>/dev/null; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY; echo "MPS off" >> $R/mps.txt
+  fi
 }

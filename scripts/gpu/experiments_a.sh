@@ -14,12 +14,7 @@ GPU=${GPU:-cuda}
 NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
 
 # 2. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
-export CUDA_MPS_PIPE_DIRECTORY=/tmp/mps CUDA_MPS_LOG_DIRECTORY=/tmp/mps_log; mkdir -p /tmp/mps /tmp/mps_log
-if nvidia-cuda-mps-control -d 2>>$R/mps.txt && JAX_PLATFORMS=cuda timeout 30 python3 -c "import jax; print(jax.numpy.ones(3).sum())" >>$R/mps.txt 2>&1; then
-  echo "MPS on" >> $R/mps.txt
-else
-  echo quit | nvidia-cuda-mps-control 2>/dev/null; unset CUDA_MPS_PIPE_DIRECTORY CUDA_MPS_LOG_DIRECTORY; echo "MPS off" >> $R/mps.txt
-fi
+mps_start
 
 # 3. GPU: the HRC suite's training groups (no plots here), in four processes
 rm -f /tmp/hrc_[ABCD].yaml

@@ -6,7 +6,8 @@
 # Carry .site and .cache_demos. Results: $OUT/bench/r.tar.xz.NN and $OUT/r.tar.xz.NN.
 set -u
 T_ALL=${LIMIT:-540}; S=$(date +%s)
-LIMIT=${LIMIT_FUSED:-100} ONLY=qlearning_fused.json bash scripts/gpu/bench_c.sh
+# ONLY_FUSED="qlearning_fused.json qlearning_cmdbuf.json": the bench workloads run first (in LIMIT_FUSED s)
+LIMIT=${LIMIT_FUSED:-100} ONLY=${ONLY_FUSED-qlearning_fused.json} bash scripts/gpu/bench_c.sh
 mkdir -p "$OUT/bench" && mv "$OUT"/r.tar.xz.* "$OUT/bench/"; rm -rf /tmp/r
 # HRC_PARTS='' (empty): the whole suite in experiments_a.sh's four processes (its GPU wall time)
 five='["none", "one", "good", "all", "bad"]'

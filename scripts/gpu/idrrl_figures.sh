@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Device call: the wall time of seed 000's whole figure set on one GPU (issue 10's
+# `idrrl_figures` target: <= 10 min). Every config x variant of configs/idrrl_*.yaml (16 runs of
+# 20 seeds each) starts at once as its own process under MPS: at 20 seeds a learner's step is
+# latency bound, so the runs overlap on the card instead of queueing. The figure set's wall time
+# is the time from the first start to the last finish (jobs.txt: start_s, wall_s per run).
+# Carry .site/siteX.tar.xz and .cache_demos (the demonstrations, so none is re-collected here).
+# Results: $OUT/r.tar.xz.NN (summaries, Parquet, logs; no plots, no checkpoints).
+# A CPU dry run: NO_BUNDLE=1 GPU=cpu CFG_DIR=configs/quick SPECS="swimmer3:q" LIMIT=300 OUT=/tmp/o bash scripts/gpu/idrrl_figures.sh
+set -u
+source scripts/gpu/common.sh
+GPU=${GPU:-cuda}; CFG_DIR=${CFG_DIR:-configs}
+[ "$GPU" = cuda ] && mps_start
+RUN="python3 -m jaxrl_hrc.cli run"
+NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
+i=0; names=""
+SPECS=${SPECS:-mountain_car3d:q,drrl_d1,drrl_d2,drrl_d3,idrrl_good,idrrl_bad,idrrl_random,idrrl_1k,idrrl_10k,idrrl_25k \
+mountain_car4d:q,idrrl_random swimmer3:q,idrrl swimmer6:q,idrrl}
+for spec in $SPECS; do
+  cfg=${spec%%:*}
+  for v in $(echo "${spec#*:}" | tr , " "); do
+    job "${cfg}_$v" $(( i % $(nproc) )) $GPU $RUN $CFG_DIR/idrrl_$cfg.yaml --variant $v --out $R/idrrl/$cfg/$v $NOPLOT
+    i=$(( i + 1 )); names="$names ${cfg}_$v"
+  done
+done
+wait
+python3 - $R/jobs.txt $names <<'PY' | tee -a $R/jobs.txt
+import re, sys
+names = set(sys.argv[2:])  # this call's runs (jobs.txt may hold a resumed call's lines too)
+rows = [dict(re.findall(r"(\w+)=(\S+)", l)) | {"name": l.split()[0]} for l in open(sys.argv[1])
+        if " rc=" in l and l.split()[0] in names]
+ok = [r for r in rows if r["rc"] == "0"]
+end = max(int(r["start_s"]) + int(r["wall_s"]) for r in rows)
+print(f"figure set: {len(ok)}/{len(rows)} runs rc=0; first start to last finish {end - min(int(r['start_s']) for r in rows)} s")
+PY
+[ "$GPU" = cuda ] && nvidia-smi --query-gpu=name,memory.used --format=csv >> $R/machine.txt 2>&1
+echo quit | nvidia-cuda-mps-control 2>/dev/null
+pack
