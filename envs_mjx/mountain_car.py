@@ -109,7 +109,13 @@ class MountainCar(Environment):
         at_high = (x == params.max_position) & (v > 0) & (self.n_axes > 1)
         v = jnp.where(at_low | at_high, jnp.zeros_like(v), v)
         terminated = jnp.all(x >= params.goal_position) & jnp.all(v >= params.goal_velocity)
-        reward = jnp.where(terminated, params.goal_reward, params.step_reward).astype(v.dtype)
+        goal_r, step_r = params.goal_reward, params.step_reward
+        if isinstance(goal_r, (int, float)) and isinstance(step_r, (int, float)) and goal_r == step_r:
+            # equal Python constants (Gymnasium's -1 per step): a constant reward, so that XLA
+            # can fold what consumes it; it does not fold select(p, c, c) of broadcasts
+            reward = jnp.full(terminated.shape, step_r, v.dtype)
+        else:
+            reward = jnp.where(terminated, goal_r, step_r).astype(v.dtype)
         state = state.replace(position=x, velocity=v)
         return self._obs(state), state, reward, terminated, {}
 

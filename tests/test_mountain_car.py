@@ -174,3 +174,24 @@ def test_registry_and_errors():
     env, params = envs_mjx.make("MountainCar4D")
     assert env.observation_space(params).shape == (6,)
     assert float(params.goal_reward) == 100.0 and int(params.max_steps) == 2000
+
+
+def test_constant_reward_path_equals_traced_params_path():
+    """Equal Python-constant rewards (Gymnasium's -1) take the constant path; the same params
+    traced (jit arguments) take jnp.where: both give the same rewards, dtype and shape, and a
+    goal reward that differs still pays out at the goal."""
+    env, params = envs_mjx.make("MountainCar2D")
+    at_goal = MountainCarState(jnp.asarray([0.49]), jnp.asarray([0.02]), jnp.zeros((), jnp.int32))
+    away = MountainCarState(jnp.asarray([-0.5]), jnp.asarray([0.0]), jnp.zeros((), jnp.int32))
+    key = jax.random.PRNGKey(0)
+    step_const = jax.jit(lambda s: env.step(key, s, 2, params))  # params closed over: Python floats
+    step_traced = jax.jit(lambda s, p: env.step(key, s, 2, p))  # params traced
+    for s, terminated in ((at_goal, True), (away, False)):
+        _, _, r_c, t_c, _, _ = step_const(s)
+        _, _, r_t, t_t, _, _ = step_traced(s, params)
+        assert bool(t_c) == bool(t_t) == terminated
+        assert r_c.dtype == r_t.dtype and r_c.shape == r_t.shape == ()
+        assert float(r_c) == float(r_t) == -1.0
+    paid = params.replace(goal_reward=100.0)
+    assert float(jax.jit(lambda s: env.step(key, s, 2, paid))(at_goal)[2]) == 100.0
+    assert float(jax.jit(lambda s: env.step(key, s, 2, paid))(away)[2]) == -1.0
