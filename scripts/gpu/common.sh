@@ -11,9 +11,11 @@ if [ "${NO_BUNDLE:-0}" = 1 ]; then     # a dry run on the CPU machine: its own e
   :
 elif [ -f .site/siteX.tar.xz ]; then     # experiments: carry .site (pyarrow included, no brax)
   tar xJf .site/siteX.tar.xz -C /tmp/site || { echo "bundle unpack failed"; exit 1; }
-  if [ -f .site/benchX.tar.xz ]; then  # the benchmark peers (brax, gymnax), when carried too
-    tar xJf .site/benchX.tar.xz -C /tmp/site || { echo "peer bundle unpack failed"; exit 1; }
-  fi
+  for peer in benchX gymnaxX; do       # the benchmark peers (benchX: brax + gymnax; gymnaxX: gymnax), when carried too
+    if [ -f .site/$peer.tar.xz ]; then
+      tar xJf .site/$peer.tar.xz -C /tmp/site || { echo "peer bundle $peer unpack failed"; exit 1; }
+    fi
+  done
 else                                   # benchmarks: carry .whl_a (brax, gymnax; no pyarrow)
   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site .whl_a/*.whl || exit 1
 fi

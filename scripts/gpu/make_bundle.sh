@@ -5,7 +5,7 @@
 # Needs the wheels of ../shared/gpu/fetch_wheels.sh in .whl_a/ and pyarrow's in .whl_b/.
 # Also builds .site/benchX.tar.xz: the benchmark peers' packages (brax + orbax/tensorstore, gymnax,
 # jaxopt, ...; no uvloop, which orbax imports only if present; PIL and matplotlib, which brax and
-# gymnax import, come with the GPU image), to unpack on top (17 MB).
+# gymnax import, come with the GPU image), to unpack on top (17 MB), and .site/gymnaxX.tar.xz.
 # Usage: scripts/gpu/make_bundle.sh [OUTPUT]   (default .site/siteX.tar.xz)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -20,7 +20,9 @@ PEERS="tensorstore* orbax* brax* jaxopt* ml_collections* flask* gymnax* simplejs
 B=$(mktemp -d)
 (cd "$S" && mv $PEERS "$B"/ && rm -rf uvloop*)
 (cd "$B" && find . -name __pycache__ -prune -exec rm -rf {} + ; find . -type d \( -name tests -o -name test \) -prune -exec rm -rf {} +)
-tar cf - -C "$B" . | xz -T0 -6 > "$(dirname "$DEST")/benchX.tar.xz"; rm -rf "$B"
+tar cf - -C "$B" . | xz -T0 -6 > "$(dirname "$DEST")/benchX.tar.xz"
+# gymnaxX: gymnax alone (0.2 MB), for a call that carries siteX + .cache_demos and cannot fit benchX
+(cd "$B" && tar cf - gymnax*) | xz -T0 -6 > "$(dirname "$DEST")/gymnaxX.tar.xz"; rm -rf "$B"
 cd "$S"
 # brax's PPO (and so orbax, tensorstore) is only needed by the benchmark call, which carries .whl_a
 rm -rf tensorstore* orbax* uvloop* brax* jaxopt* ml_collections* flask* gymnax* simplejson* humanize* aiofiles* nest_asyncio* bin
