@@ -81,8 +81,13 @@ class MountainCar(Environment):
     def reset_env(self, key, params):
         dtype = jnp.zeros(()).dtype
         k = self.n_axes
-        # one uniform draw serves both start modes (RNG is the costly part of a reset,
-        # and auto-reset computes a reset on every step)
+        # RNG is the costly part of a reset, and auto-reset computes a reset on every step:
+        # a static Gymnasium start draws the k positions only (as gymnax does); otherwise one
+        # draw of 2k serves both modes
+        if isinstance(params.start_mode, int) and params.start_mode == 0:
+            x = -0.6 + 0.2 * jax.random.uniform(key, (k,), dtype)
+            state = MountainCarState(position=x, velocity=jnp.zeros((k,), dtype), time=jnp.zeros((), jnp.int32))
+            return self._obs(state), state
         u = jax.random.uniform(key, (2, k), dtype)
         uniform = params.start_mode == 1
         lo = jnp.where(uniform, params.min_position, -0.6)
@@ -97,6 +102,8 @@ class MountainCar(Environment):
         return self._obs(state), state
 
     def step_env(self, key, state, action, params):
+        # a table gather, not arithmetic on the action: the arithmetic form changes how XLA:CPU
+        # vectorises the step (cos included) and loses float64 bit-exactness with Gymnasium
         push = jnp.asarray(self._push, state.velocity.dtype)[action]
         x, v = state.position, state.velocity
         # same operation order as Gymnasium's ``velocity += (a-1)*force + cos(3x)*(-gravity)``

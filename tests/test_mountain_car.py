@@ -114,9 +114,12 @@ def test_reset_distributions():
     obs = np.asarray(obs)
     assert obs[:, :2].min() < -1.1 and obs[:, :2].max() > 0.5
     assert obs[:, 2:].min() < -0.06 and obs[:, 2:].max() > 0.06
-    obs, _ = jax.vmap(env.reset, (0, None))(keys, params.replace(start_mode=0))  # Gymnasium's
-    obs = np.asarray(obs)
-    assert obs[:, :2].min() >= -0.6 and obs[:, :2].max() <= -0.4 and np.all(obs[:, 2:] == 0)
+    # Gymnasium's start, static (draws k uniforms) and traced (draws 2k, as a params sweep does)
+    for mode in (0, jnp.int32(0)):
+        obs, _ = jax.vmap(env.reset, (0, None))(keys, params.replace(start_mode=mode))
+        obs = np.asarray(obs)
+        assert obs[:, :2].min() >= -0.6 and obs[:, :2].max() <= -0.4 and np.all(obs[:, 2:] == 0)
+        assert obs[:, :2].min() < -0.59 and obs[:, :2].max() > -0.41
 
 
 def test_jit_equals_no_jit_and_vmap_over_keys_and_params():
