@@ -3,7 +3,7 @@
 #   (the MountainCar3D/4D and Swimmer3 seed-000 runs and the MountainCar3D generalisation runs
 #   ran on the CPU machine instead: at 20 seeds their step is latency bound)
 #   GPU (driven from all 16 cores, under MPS when it starts): the HRC suite's seven training
-#     groups in four processes; at lower priority, opt-in, Swimmer6 q / idrrl (GEN_SW6=1; the CPU
+#     groups in seven processes; at lower priority, opt-in, Swimmer6 q / idrrl (GEN_SW6=1; the CPU
 #     ran all 20 runs in session 4) and the Swimmer3 generalisation comparison (GEN_SW3=1).
 # Results come back as $OUT/r.tar.xz.NN (cat them, then tar xJf). Plots are made on the CPU machine.
 set -u
@@ -16,15 +16,17 @@ NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
 # 2. MPS so that the GPU processes' small kernels can overlap (falls back to time slicing)
 mps_start
 
-# 3. GPU: the HRC suite's training groups (no plots here), in four processes
-rm -f /tmp/hrc_[ABCD].yaml
+# 3. GPU: the HRC suite's seven groups (no plots here), one process each: a group's batched step
+#    (25 learners x 64 envs) is latency bound on the card, so seven side by side under MPS fill it
+rm -f /tmp/hrc_[A-Z].yaml
 python3 - "$HRC_CONFIG" <<'PY'
 import json, os, sys, yaml
 base = yaml.safe_load(open(sys.argv[1]))
 base["run"]["plots"] = False
 five = ["none", "one", "good", "all", "bad"]
-parts = {"A": ([2, 3], five), "B": ([4, 5], five), "C": ([6], five + ["robot_robot"]), "D": ([5], ["more_info"])}
-if os.environ.get("HRC_PARTS"):  # e.g. '{"A": [[4], ["none"]]}': other processes (letters A-D)
+parts = {"A": ([2], five), "B": ([3], five), "C": ([4], five), "D": ([5], five), "E": ([6], five),
+         "F": ([5], ["robot_robot"]), "G": ([5], ["more_info"])}
+if os.environ.get("HRC_PARTS"):  # e.g. '{"A": [[4], ["none"]]}': other processes (letters A-Z)
     parts = {k: tuple(v) for k, v in json.loads(os.environ["HRC_PARTS"]).items()}
 for k, (dofs, regimes) in parts.items():  # only what the config asks for; a part left empty is not run
     dofs = [d for d in dofs if d in base.get("dofs", dofs)]
@@ -32,7 +34,7 @@ for k, (dofs, regimes) in parts.items():  # only what the config asks for; a par
     if dofs and regimes:
         yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
 PY
-for k in A B C D; do [ -f /tmp/hrc_$k.yaml ] && job hrc_$k 0-15 $GPU python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
+for k in {A..Z}; do [ -f /tmp/hrc_$k.yaml ] && job hrc_$k 0-15 $GPU python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
 # 4. GPU: per-step latency at 20 seeds (while the suite compiles on the CPU cores; a rough A/B), default XLA flags vs WHILE loops as CUDA-graph command buffers
 for mode in $([ "${SKIP_LATENCY:-0}" = 1 ] || echo default cmdbuf); do  # SKIP_LATENCY=1: not this time

@@ -13,7 +13,7 @@ if [ -n "$ONLY_FUSED" ]; then
   LIMIT=${LIMIT_FUSED:-100} ONLY=$ONLY_FUSED bash scripts/gpu/bench_c.sh
   mkdir -p "$OUT/bench" && mv "$OUT"/r.tar.xz.* "$OUT/bench/"; rm -rf /tmp/r
 fi
-# HRC_PARTS='' (empty): the whole suite in experiments_a.sh's four processes (its GPU wall time)
+# HRC_PARTS='' (empty): the whole suite in experiments_a.sh's seven processes (its GPU wall time)
 five='["none", "one", "good", "all", "bad"]'
 export HRC_PARTS=${HRC_PARTS-"{\"A\": [[4], $five], \"B\": [[5], [\"robot_robot\"]], \"C\": [[5], [\"more_info\"]]}"}
 LIMIT=$(( T_ALL - ($(date +%s) - S) )) SKIP_LATENCY=1 bash scripts/gpu/experiments_a.sh
