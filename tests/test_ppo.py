@@ -1,6 +1,8 @@
 """PPO pieces against hand-computed values and NumPy references (seed 003 §2.3.5)."""
 import math
+import re
 
+import flax.linen as nn
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -164,3 +166,57 @@ def test_vec_log_matches_python_reference():
     np.testing.assert_array_equal(log.lengths, ref[:, 1])
     np.testing.assert_array_equal(log.end_step, ref[:, 2])
     assert int(log.steps) == T * N
+
+
+def _qr_calls_and_reachability(hlo: str):
+    """The LAPACK custom calls (QR: geqrf, orgqr) of an optimised HLO module, and the ops each depends on."""
+    deps, qrs = {}, []
+    for line in hlo.splitlines():
+        m = re.match(r"\s*(?:ROOT )?(%[\w.\-]+) = .*?\((.*)", line)
+        if not m:
+            continue
+        deps[m.group(1)] = set(re.findall(r"%[\w.\-]+", m.group(2)))
+        if re.search(r'custom-call\(.*custom_call_target="lapack_', line):
+            qrs.append(m.group(1))
+
+    def ancestors(name, seen):
+        for d in deps.get(name, ()):
+            if d not in seen:
+                seen.add(d)
+                ancestors(d, seen)
+        return seen
+
+    return qrs, {q: ancestors(q, set()) for q in qrs}
+
+
+def test_batched_inits_run_their_qr_calls_one_after_another():
+    """jaxlib 0.10's CPU QR deadlocks when two batched QRs run at once (networks._ordered_after):
+    in the compiled vmapped init, every pair of QR custom calls must be ordered by a data
+    dependency, and the ordering must not change the initial values."""
+    config = nets.NetConfig(7, "box", 2, hidden=(16, 16, 16))
+    init = jax.jit(jax.vmap(lambda k: nets.init_networks(k, config)))
+    keys = jax.random.split(jax.random.PRNGKey(0), 3)
+    qrs, anc = _qr_calls_and_reachability(init.lower(keys).compile().as_text())
+    assert len(qrs) == 16  # a geqrf and an orgqr per layer: 4 layers x 2 networks
+    for i, a in enumerate(qrs):
+        for b in qrs[i + 1:]:
+            assert a in anc[b] or b in anc[a], f"LAPACK calls {a} and {b} can run concurrently"
+    # the same values as flax's own orthogonal initialisers, unordered, from the same keys
+    class PlainMLP(nn.Module):
+        @nn.compact
+        def __call__(self, x):
+            for h in (16, 16, 16):
+                x = jnp.tanh(nn.Dense(h, kernel_init=nn.initializers.orthogonal(math.sqrt(2.0)))(x))
+            return nn.Dense(2, kernel_init=nn.initializers.orthogonal(0.01))(x)
+
+    class PlainPolicy(nn.Module):
+        @nn.compact
+        def __call__(self, x):
+            return PlainMLP(name="mlp")(x)
+
+    params = init(keys)
+    kp = jax.vmap(lambda k: jax.random.split(k)[0])(keys)
+    ref = jax.jit(jax.vmap(lambda k: PlainPolicy().init(k, jnp.zeros(7))["params"]))(kp)
+    for layer in ("Dense_0", "Dense_1", "Dense_2", "Dense_3"):
+        got = np.asarray(params["policy"]["mlp"][layer]["kernel"])
+        np.testing.assert_array_equal(got, np.asarray(ref["mlp"][layer]["kernel"]))

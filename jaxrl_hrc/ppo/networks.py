@@ -56,6 +56,26 @@ class NetConfig:
         return NetConfig(**d)
 
 
+def _ordered_after(dep, init):
+    """``init`` with its key made data-dependent on ``dep``; the values are unchanged.
+
+    Works around a jaxlib 0.10 CPU deadlock. Each orthogonal initialiser is a batched LAPACK QR
+    custom call under vmap, and the QR kernel splits its batch onto the intra-op thread pool
+    and waits for it. When two QRs run at once, one per pool thread (2 on a 2-core machine),
+    each waits for work that no free thread can take (gdb: both ``tf_XLAEigen`` threads in
+    ``jax::ParallelBatchMap`` of ``lapack_sgeqrf_ffi``). The dependency makes the layers' QRs
+    run one after another. ``sum(dep) * 0`` is not folded away for floats (NaN semantics);
+    for finite ``dep`` it is 0, so the key and the drawn matrix are exactly the old ones.
+    """
+    def ordered(key, shape, dtype=jnp.float32):
+        zero = (jnp.sum(dep) * 0).astype(jnp.uint32)
+        if jnp.issubdtype(key.dtype, jax.dtypes.prng_key):  # a typed key: offset its raw data
+            return init(jax.random.wrap_key_data(jax.random.key_data(key) + zero), shape, dtype)
+        return init(key + zero, shape, dtype)
+
+    return ordered
+
+
 class MLP(nn.Module):
     hidden: tuple
     out: int
@@ -64,10 +84,12 @@ class MLP(nn.Module):
     @nn.compact
     def __call__(self, x):
         dtype = jnp.zeros(()).dtype
+        # each layer's init is ordered after the previous layer's output (see _ordered_after)
         for h in self.hidden:
-            x = nn.Dense(h, kernel_init=nn.initializers.orthogonal(math.sqrt(2.0)), param_dtype=dtype)(x)
-            x = jnp.tanh(x)
-        return nn.Dense(self.out, kernel_init=nn.initializers.orthogonal(self.out_scale), param_dtype=dtype)(x)
+            init = _ordered_after(x, nn.initializers.orthogonal(math.sqrt(2.0)))
+            x = jnp.tanh(nn.Dense(h, kernel_init=init, param_dtype=dtype)(x))
+        init = _ordered_after(x, nn.initializers.orthogonal(self.out_scale))
+        return nn.Dense(self.out, kernel_init=init, param_dtype=dtype)(x)
 
 
 class PolicyNet(nn.Module):
@@ -98,11 +120,9 @@ def init_networks(key, config: NetConfig) -> dict:
     kp, kv = jax.random.split(key)
     dummy = jnp.zeros((config.obs_dim,), jnp.zeros(()).dtype)
     policy = PolicyNet(config).init(kp, dummy)["params"]
-    # Work around a jaxlib 0.10 CPU deadlock: under vmap, the orthogonal initialisers' QR
-    # custom calls of two independent network inits in one program never complete on a
-    # 2-core machine. A data dependency orders the value init after the policy init: the
-    # value key is fold_in(kv, 0), computed from the policy params (x * 0 is not folded
-    # away for floats, and fold_in's hash keeps XLA from simplifying the dependency out).
+    # The value net's inits come after the policy net's (the QR deadlock of _ordered_after):
+    # its key is fold_in(kv, 0), computed from the policy params. (This one changes the key;
+    # it predates _ordered_after and is kept so that inits stay as they were.)
     zero = (jax.tree_util.tree_reduce(lambda acc, x: acc + jnp.sum(x), policy, 0.0) * 0).astype(jnp.int32)
     kv = jax.random.fold_in(kv, zero)
     return {"policy": policy, "value": ValueNet(config).init(kv, dummy)["params"]}
