@@ -4,8 +4,9 @@ jaxlib 0.10's CPU runtime can deadlock (0 % CPU, forever) when its concurrency-o
 scheduler runs many batched LAPACK custom calls of one program at once, e.g. the QR calls
 of vmapped orthogonal network initialisers (16 ``jnp.linalg.qr`` in one vmapped jit are
 enough on a 2-core machine). Turning that scheduler off makes it rarer; the flag only affects
-the CPU backend. It is not enough on its own (session 8: the quick HRC suite still hung in 2 of
-6 runs with it): ``jaxrl_hrc.ppo.networks`` also orders its QRs one after another. Set ``JAXRL_HRC_KEEP_XLA_FLAGS=1`` to leave ``XLA_FLAGS`` untouched.
+the CPU backend. It is not enough on its own (session 8: the quick HRC suite still hung in 5 of
+9 runs with it, 2 of 6 with ``--xla_cpu_multi_thread_eigen=false`` added): so
+``jaxrl_hrc.ppo.networks`` also orders its QRs one after another. Set ``JAXRL_HRC_KEEP_XLA_FLAGS=1`` to leave ``XLA_FLAGS`` untouched.
 """
 import os
 
