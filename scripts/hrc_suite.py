@@ -24,13 +24,19 @@ def main(argv=None) -> int:
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     ap.add_argument("--assemble-only", action="store_true",
                     help="train and evaluate nothing: summarise and plot the finished groups (say, after a GPU run)")
+    ap.add_argument("--pd-alone-only", action="store_true",
+                    help="compute the PD-alone baseline grid only (shared by processes that split the groups)")
     args = ap.parse_args(argv)
+    if args.assemble_only and args.pd_alone_only:
+        print("hrc_suite: error: --assemble-only and --pd-alone-only exclude each other", file=sys.stderr)
+        return 2
     try:
         cfg = load_suite(args.config)
     except ConfigError as err:
         print(f"hrc_suite: error: {err}", file=sys.stderr)
         return 2
-    run_suite(cfg, args.out, show_progress=not args.quiet, assemble_only=args.assemble_only)
+    run_suite(cfg, args.out, show_progress=not args.quiet, assemble_only=args.assemble_only,
+              pd_alone_only=args.pd_alone_only)
     return 0
 
 

@@ -162,7 +162,13 @@ TINY = {
 
 def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     cfg = parse_suite(TINY)
+    # the PD-alone grid alone first (as scripts/gpu/experiments_a.sh does before its processes)
+    assert run_suite(cfg, tmp_path, show_progress=False, pd_alone_only=True) is None
+    pd_file = tmp_path / "eval" / "pd_alone.npz"
+    assert pd_file.exists() and not (tmp_path / "train").exists() and not (tmp_path / "hrc.json").exists()
+    pd_written = pd_file.stat().st_mtime_ns
     summary = run_suite(cfg, tmp_path, show_progress=False)
+    assert pd_file.stat().st_mtime_ns == pd_written  # reused, not recomputed
     on_disk = json.loads((tmp_path / "hrc.json").read_text())
     assert on_disk["runs"] == json.loads(json.dumps(summary["runs"]))
     assert [r["variant"] for r in on_disk["runs"]] == ["none", "one"]

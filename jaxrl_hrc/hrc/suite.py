@@ -176,11 +176,14 @@ def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path, assemble
     return returns
 
 
-def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_only: bool = False) -> dict:
+def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_only: bool = False,
+              pd_alone_only: bool = False) -> dict | None:
     """Run (or resume) the whole suite into ``out_dir``; return the hrc.json dict.
 
     ``assemble_only``: train and evaluate nothing; summarise and plot the groups whose
     training and evaluation already finished (say, on a GPU), listing the others.
+    ``pd_alone_only``: compute (or reuse) the PD-alone baseline grid and stop, returning None;
+    several processes that each run some groups into the same folder then share it.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -198,6 +201,8 @@ def run_suite(cfg: SuiteConfig, out_dir, show_progress: bool = True, assemble_on
         return result
 
     pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out, assemble_only))
+    if pd_alone_only:
+        return None
     pd_grid = pd_returns.mean(-1)
     p_values, d_values, _ = _cells(cfg)
     groups = by_group(suite_regimes(cfg.regimes, cfg.dofs))

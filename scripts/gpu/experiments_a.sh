@@ -34,6 +34,12 @@ for k, (dofs, regimes) in parts.items():  # only what the config asks for; a par
     if dofs and regimes:
         yaml.safe_dump(dict(base, dofs=dofs, regimes=regimes), open(f"/tmp/hrc_{k}.yaml", "w"), sort_keys=False)
 PY
+# the PD-alone baseline grid once, before the groups (each process would otherwise recompute it:
+# 7 x 45 s side by side in session 8); the processes then find it in $R/hrc/eval and reuse it
+if ls /tmp/hrc_[A-Z].yaml >/dev/null 2>&1; then
+  job hrc_pd_alone 0-15 $GPU python3 scripts/hrc_suite.py --config $HRC_CONFIG --out $R/hrc --quiet --pd-alone-only
+  wait
+fi
 for k in {A..Z}; do [ -f /tmp/hrc_$k.yaml ] && job hrc_$k 0-15 $GPU python3 scripts/hrc_suite.py --config /tmp/hrc_$k.yaml --out $R/hrc --quiet; done
 
 # 4. GPU: per-step latency at 20 seeds (while the suite compiles on the CPU cores; a rough A/B), default XLA flags vs WHILE loops as CUDA-graph command buffers
