@@ -29,9 +29,12 @@ WORKLOADS = {  # raw file -> (command, seconds)
                       "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 200),
     "ball_table.json": (["scripts/bench/ball_table.py", "--batches", "1,64,512,2048,8192", "--steps", "200"], 150),
     "qlearning.json": (["scripts/bench/qlearning.py"], 300),
-    # the fused kernel next to lax.scan at 4,096 seeds only (the full scaling is qlearning.json)
-    "qlearning_fused.json": (["scripts/bench/qlearning.py", "--seeds", "4096", "--table-sizes", "4096",
-                              "--fused-seeds", "4096"], 240),
+    # the fused kernel next to lax.scan at 4,096 and 16,384 seeds (the full scaling is
+    # qlearning.json); session 8 on an H100: fewer warps per program was faster (8x2 best of
+    # 8x4, 8x2, 16x4, 32x4), so fewer warps and seeds per program are tried (8x2 is checked)
+    "qlearning_fused.json": (["scripts/bench/qlearning.py", "--seeds", "4096", "16384", "--table-sizes", "4096",
+                              "--fused-seeds", "4096", "16384",
+                              "--fused-configs", "8x2", "8x1", "4x1", "4x2", "16x2", "8x4"], 240),
     "ppo_vs_brax.json": (["scripts/bench/ppo_vs_brax.py", "--total-steps", "1000000"], 400),
     # lax.scan Q-learning with the loop as a CUDA graph (XLA command buffers incl. WHILE): at
     # 4,096 seeds a step is ~30 us of ~10 small kernels, so launch overhead may be most of it
