@@ -2,9 +2,11 @@
 and the ``docs/results/benchmarks.json`` entry format (issue 10)."""
 from __future__ import annotations
 
+import collections
 import datetime
 import json
 import os
+import re
 import time
 
 import jax
@@ -72,4 +74,27 @@ def entry(name: str, batch: int, steps_per_s: float, compile_s: float, notes: st
            "versions": versions(), "batch": batch, "n_devices": n_devices, "steps_per_s": steps_per_s,
            "peer": peer, "peer_steps_per_s": peer_steps_per_s, "compile_s": compile_s, "notes": notes}
     out.update(more)
+    return out
+
+
+# instructions that launch no kernel of their own (views, tuples, loop bookkeeping)
+_NO_KERNEL = {"parameter", "get-tuple-element", "tuple", "constant", "bitcast", "while", "copy-start",
+              "copy-done", "after-all", "partition-id", "replica-id"}
+
+
+def while_body_ops(hlo_text: str) -> list[dict]:
+    """Per ``while`` of a compiled HLO module (``jit(f).lower(x).compile().as_text()``): its
+    body computation's name and how many instructions of each opcode it holds, kernel-less ones
+    (parameter, tuple, get-tuple-element, constant, bitcast) left out. On a GPU, after fusion,
+    that is roughly the kernels launched per iteration, which bounds a latency-bound step loop."""
+    bodies = re.findall(r"\bwhile\(.*?\bbody=%?([\w.\-]+)", hlo_text)
+    out = []
+    for name in bodies:
+        m = re.search(r"^%?" + re.escape(name) + r" \(.*?\{\n(.*?)^\}", hlo_text, re.S | re.M)
+        ops = collections.Counter()
+        for line in (m.group(1).splitlines() if m else []):
+            op = re.search(r"= [^=]*?\b([a-z][a-z\-]*)\(", line)
+            if op and op.group(1) not in _NO_KERNEL:
+                ops[op.group(1)] += 1
+        out.append({"body": name, "ops": dict(sorted(ops.items())), "n_ops": sum(ops.values())})
     return out

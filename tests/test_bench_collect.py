@@ -72,3 +72,26 @@ def test_stamp_adds_versions_once(tmp_path):
     q.write_text(json.dumps({"device": "d"}))
     mod.stamp(q)
     assert "jax" in json.loads(q.read_text())["versions"] and "date" in json.loads(q.read_text())
+
+
+def test_while_body_ops_counts_the_scan_body_ops():
+    import jax
+    import jax.numpy as jnp
+
+    from jaxrl_hrc.bench import while_body_ops
+
+    def scan_program(n_extra):
+        def run(x):
+            def body(c, _):
+                for _ in range(n_extra):  # each sort is its own op: the count must grow with it
+                    c = jnp.sort(c * 1.5 + 1.0)[::-1]
+                return jnp.sin(c) + 1.0, c.sum()
+            return jax.lax.scan(body, x, None, length=7)
+        return jax.jit(run).lower(jnp.ones(16)).compile().as_text()
+
+    one, three = while_body_ops(scan_program(1)), while_body_ops(scan_program(3))
+    assert len(one) >= 1 and all(w["n_ops"] == sum(w["ops"].values()) for w in one)
+    widest = lambda ws: max(ws, key=lambda w: w["n_ops"])  # noqa: E731
+    assert widest(one)["ops"].get("sort", 0) == 1 and widest(three)["ops"].get("sort", 0) == 3
+    assert not {"parameter", "tuple", "get-tuple-element", "constant"} & set(widest(three)["ops"])
+    assert while_body_ops(jax.jit(jnp.sin).lower(jnp.ones(3)).compile().as_text()) == []

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 
 import envs_mjx
-from jaxrl_hrc.bench import device_kind, sweep_batches, write_json
+from jaxrl_hrc.bench import device_kind, sweep_batches, while_body_ops, write_json
 
 
 def random_rollout_program(env, params, batch, steps, n_actions=3):
@@ -56,6 +56,9 @@ def main():
     ap.add_argument("--steps", type=int, default=200 if on_cpu else 2000)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--hlo-batch", type=int, default=8192,
+                    help="also compile both programs at this batch and record each loop body's ops "
+                         "(the kernels per step; compiled HLO text next to --out); 0: skip")
     args = ap.parse_args()
     batches = [int(b) for b in args.batches.split(",")]
     doc = {"benchmark": "mountain_car_env", "device": device_kind(), "jax": jax.__version__,
@@ -63,6 +66,16 @@ def main():
     sweep_batches(doc, args.out, "envs_mjx", ours_program, batches, args.steps, 20.0, {}, args.repeats)
     if not args.no_peer:
         sweep_batches(doc, args.out, "gymnax", gymnax_program, batches, args.steps, 20.0, {}, args.repeats)
+    if args.hlo_batch:  # where a latency-bound step loop spends its time: the kernels per iteration
+        doc["loop_body_ops"] = {"batch": args.hlo_batch}
+        makers = [("envs_mjx", ours_program)] + ([] if args.no_peer else [("gymnax", gymnax_program)])
+        for impl, make in makers:
+            text = make(args.hlo_batch, 100).lower(jax.random.PRNGKey(0)).compile().as_text()
+            with open(f"{args.out}.{impl}.hlo.txt", "w") as f:
+                f.write(text)
+            doc["loop_body_ops"][impl] = while_body_ops(text)
+            widest = max(doc["loop_body_ops"][impl], key=lambda w: w["n_ops"], default=None)
+            print(f"{impl}: widest loop body {widest}", flush=True)
     write_json(args.out, doc)
 
 
