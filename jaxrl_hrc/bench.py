@@ -98,3 +98,49 @@ def while_body_ops(hlo_text: str) -> list[dict]:
                 ops[op.group(1)] += 1
         out.append({"body": name, "ops": dict(sorted(ops.items())), "n_ops": sum(ops.values())})
     return out
+
+
+def loop_iterations(hlo_text: str, unknown_trip_count: int = 1, skip_op_names: tuple = ()) -> dict:
+    """Loop iterations that one run of a compiled HLO module's entry computation executes,
+    nested loops multiplied out: ``{"total": n, "loops": [(nesting, n), ...]}`` for the
+    top-level loops, ``nesting`` their trip counts as in ``"32 x (1 + 4 x (1 + 4 x 8))"``.
+    A GPU runs each iteration of an XLA ``while`` as a host round trip (predicate copy, then
+    the body's launches), so in a program of small kernels this count sets a floor on the wall
+    time. A loop without a known trip count (a ``lax.while_loop``) counts as
+    ``unknown_trip_count``; loops whose ``op_name`` contains one of ``skip_op_names`` (e.g. the
+    CPU backend's threefry loops, one kernel on a GPU) count 0."""
+    comps = {m.group(1): m.group(2) for m in
+             re.finditer(r"^(?:ENTRY )?%?([\w.\-]+) \(.*?\{\n(.*?)^\}", hlo_text, re.S | re.M)}
+    entry = re.search(r"^ENTRY %?([\w.\-]+)", hlo_text, re.M)
+    top = []
+
+    def run(comp: str, depth: int, seen: tuple) -> tuple[int, str]:
+        total, parts = 0, []
+        for line in comps.get(comp, "").splitlines():
+            loop = re.search(r"\bwhile\(.*?\bbody=%?([\w.\-]+)", line)
+            if loop:
+                name = re.search(r'op_name="([^"]*)"', line)
+                if any(s in (name.group(1) if name else "") for s in skip_op_names):
+                    continue
+                trip = re.search(r'"known_trip_count":\{"n":"(\d+)"', line)
+                n = int(trip.group(1)) if trip else unknown_trip_count
+                inner, inner_desc = run(loop.group(1), depth + 1, seen)
+                here = n * (1 + inner)
+                desc = f"{n}" + (f" x (1 + {inner_desc})" if inner else "")
+                total += here
+                parts.append(desc)
+                if depth == 0:
+                    top.append((desc, here))
+                continue
+            # calls and conditional branches run inside this computation (fusions launch no loops)
+            for group in re.findall(r"\b(?:to_apply|calls|branch_computations)=\{?([%\w.\-, ]+)\}?", line):
+                for callee in re.split(r",\s*", group):
+                    callee = callee.lstrip("%")
+                    if callee in comps and callee not in seen and not callee.startswith("fused"):
+                        n, desc = run(callee, depth, seen + (callee,))
+                        total += n
+                        parts += [desc] if n else []
+        return total, " + ".join(parts) if len(parts) < 2 else "(" + " + ".join(parts) + ")"
+
+    total = run(entry.group(1), 0, ())[0] if entry else 0
+    return {"total": total, "loops": top}

@@ -95,3 +95,27 @@ def test_while_body_ops_counts_the_scan_body_ops():
     assert widest(one)["ops"].get("sort", 0) == 1 and widest(three)["ops"].get("sort", 0) == 3
     assert not {"parameter", "tuple", "get-tuple-element", "constant"} & set(widest(three)["ops"])
     assert while_body_ops(jax.jit(jnp.sin).lower(jnp.ones(3)).compile().as_text()) == []
+
+
+def test_loop_iterations_multiplies_nested_trip_counts():
+    import jax
+    import jax.numpy as jnp
+
+    from jaxrl_hrc.bench import loop_iterations
+
+    def nested(x):
+        def outer(c, _):
+            c = jax.lax.scan(lambda d, _: (jnp.sort(d * 1.5)[::-1], None), c, None, length=5)[0]
+            return jnp.sin(c), None
+        c = jax.lax.scan(outer, x, None, length=3)[0]
+        # a while loop without a known trip count (its exit depends on data), then a flat scan
+        c = jax.lax.while_loop(lambda t: (t[0] < 2) & (t[1][0] < 1e30),
+                               lambda t: (t[0] + 1, jnp.sort(t[1])[::-1]), (0, c))[1]
+        return jax.lax.scan(lambda d, _: (jnp.sort(d)[::-1] + 1.0, None), c, None, length=7)[0]
+
+    text = jax.jit(nested).lower(jnp.ones(16)).compile().as_text()
+    got = loop_iterations(text, unknown_trip_count=4)
+    assert got["total"] == 3 * (1 + 5) + 4 + 7, got  # nested: 3 outer + 3 x 5 inner iterations
+    assert sorted(got["loops"], key=lambda t: t[1]) == [("4", 4), ("7", 7), ("3 x (1 + 5)", 18)]
+    assert loop_iterations(text, unknown_trip_count=1)["total"] == 18 + 1 + 7
+    assert loop_iterations(jax.jit(jnp.sin).lower(jnp.ones(3)).compile().as_text())["total"] == 0
