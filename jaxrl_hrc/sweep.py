@@ -127,6 +127,9 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
     k = max(1, math.ceil(trainer.n_updates / chunks))
     done, carry = 0, None
     nan_flag = np.zeros(target, bool)
+    # seconds per chunk (the first includes compiling), kept in the checkpoint so that a run
+    # killed by a time limit still tells how fast it went (a resumed run appends to it)
+    chunk_s = []
     if resume and ckpt_path.exists():
         like = jax.eval_shape(comp.init, keys, hp, ep)
         carry_np, meta = load_checkpoint(ckpt_path, like)
@@ -134,6 +137,7 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
             raise RunDirError(f"{ckpt_path}: checkpoint is from a different config; use a new --out")
         done = int(meta["updates_done"])
         nan_flag = np.asarray(meta.get("nan_flag", nan_flag.tolist()), bool)
+        chunk_s = list(meta.get("chunk_s", []))
         carry = shard_batch(carry_np, mesh)
     if carry is None:
         carry = comp.init(keys, hp, ep)
@@ -144,6 +148,7 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
         carry, bad = comp.chunk(n)(carry, shard_batch(nan_flag, mesh), hp, ep)
         jax.block_until_ready(carry)
         done += n
+        chunk_s.append(round(time.perf_counter() - t0, 3))
         nan_flag = np.asarray(gather(bad))
         steps = n * trainer.env_steps_per_update * size
         progress.update(steps)
@@ -154,7 +159,8 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
         if checkpoint:
             host_carry = gather(carry)  # every process joins the gather; process 0 writes
             if is_writer():
-                save_checkpoint(ckpt_path, host_carry, dict(meta_base, updates_done=done, nan_flag=nan_flag.tolist()))
+                save_checkpoint(ckpt_path, host_carry, dict(meta_base, updates_done=done, nan_flag=nan_flag.tolist(),
+                                                          chunk_s=chunk_s))
     metrics = gather(comp.metrics(carry))
     return {k_: np.asarray(v)[:size] for k_, v in metrics.items()}, nan_flag[:size]
 
