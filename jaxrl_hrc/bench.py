@@ -82,17 +82,22 @@ _NO_KERNEL = {"parameter", "get-tuple-element", "tuple", "constant", "bitcast", 
               "copy-done", "after-all", "partition-id", "replica-id"}
 
 
+def _hlo_computations(hlo_text: str) -> dict:
+    """Computation name -> its body text, for an HLO module's text (the entry one included)."""
+    return {m.group(1): m.group(2) for m in
+            re.finditer(r"^(?:ENTRY )?%?([\w.\-]+) \(.*?\{\n(.*?)^\}", hlo_text, re.S | re.M)}
+
+
 def while_body_ops(hlo_text: str) -> list[dict]:
     """Per ``while`` of a compiled HLO module (``jit(f).lower(x).compile().as_text()``): its
     body computation's name and how many instructions of each opcode it holds, kernel-less ones
     (parameter, tuple, get-tuple-element, constant, bitcast) left out. On a GPU, after fusion,
     that is roughly the kernels launched per iteration, which bounds a latency-bound step loop."""
-    bodies = re.findall(r"\bwhile\(.*?\bbody=%?([\w.\-]+)", hlo_text)
+    comps = _hlo_computations(hlo_text)
     out = []
-    for name in bodies:
-        m = re.search(r"^%?" + re.escape(name) + r" \(.*?\{\n(.*?)^\}", hlo_text, re.S | re.M)
+    for name in re.findall(r"\bwhile\(.*?\bbody=%?([\w.\-]+)", hlo_text):
         ops = collections.Counter()
-        for line in (m.group(1).splitlines() if m else []):
+        for line in comps.get(name, "").splitlines():
             op = re.search(r"= [^=]*?\b([a-z][a-z\-]*)\(", line)
             if op and op.group(1) not in _NO_KERNEL:
                 ops[op.group(1)] += 1
@@ -109,8 +114,7 @@ def loop_iterations(hlo_text: str, unknown_trip_count: int = 1, skip_op_names: t
     time. A loop without a known trip count (a ``lax.while_loop``) counts as
     ``unknown_trip_count``; loops whose ``op_name`` contains one of ``skip_op_names`` (e.g. the
     CPU backend's threefry loops, one kernel on a GPU) count 0."""
-    comps = {m.group(1): m.group(2) for m in
-             re.finditer(r"^(?:ENTRY )?%?([\w.\-]+) \(.*?\{\n(.*?)^\}", hlo_text, re.S | re.M)}
+    comps = _hlo_computations(hlo_text)
     entry = re.search(r"^ENTRY %?([\w.\-]+)", hlo_text, re.M)
     top = []
 

@@ -71,7 +71,7 @@ def test_memory_groups_give_identical_results(tmp_path):
     run_experiment(parse_config(_cfg(seeds=5, group=2)), tmp_path / "b", show_progress=False)
     assert _table(tmp_path / "a" / "metrics.parquet") == _table(tmp_path / "b" / "metrics.parquet")
     assert len(list((tmp_path / "b" / "checkpoints").glob("*.npz"))) == 3
-    # each checkpoint records every chunk's wall time (3 chunks of 10 updates -> 3 entries)
+    # each checkpoint records every chunk's wall time (10 updates in 3 chunks -> 3 entries)
     with np.load(tmp_path / "b" / "checkpoints" / "random__g0.npz") as z:
         meta = json.loads(bytes(z["__meta__"]).decode())
     assert meta["updates_done"] == 10 and len(meta["chunk_s"]) == 3 and all(t > 0 for t in meta["chunk_s"])
