@@ -4,7 +4,8 @@
 # 20 seeds each) starts at once as its own process under MPS: at 20 seeds a learner's step is
 # latency bound, so the runs overlap on the card instead of queueing. The figure set's wall time
 # is the time from the first start to the last finish (jobs.txt: start_s, wall_s per run).
-# Carry .site/siteX.tar.xz and .cache_demos (the demonstrations, so none is re-collected here).
+# Carry .site/siteX.tar.xz and .cache_demos (the demonstrations, so none is re-collected here;
+# made by scripts/collect_demos.py, see scripts/gpu/fetch_bundle_wheels.sh).
 # Results: $OUT/r.tar.xz.NN (summaries, Parquet, logs; no plots, no checkpoints).
 # A CPU dry run: NO_BUNDLE=1 GPU=cpu CFG_DIR=configs/quick SPECS="swimmer3:q" LIMIT=300 OUT=/tmp/o bash scripts/gpu/idrrl_figures.sh
 set -u

@@ -1,0 +1,28 @@
+"""scripts/collect_demos.py fills the demonstration cache a device call carries."""
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("collect_demos", ROOT / "scripts" / "collect_demos.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_collect_demos_caches_each_variant_once(tmp_path, monkeypatch):
+    monkeypatch.setenv("JAXRL_HRC_CACHE", str(tmp_path))
+    cfg = str(ROOT / "configs" / "quick" / "idrrl_mountain_car3d.yaml")
+    mod = _script()
+    assert mod.main([cfg, "--variant", "idrrl_1k", "q"]) == 0
+    files = sorted((tmp_path / "demos").glob("*.npz"))
+    assert [f.name.split("_")[:2] for f in files] == [["random", "1000"]]  # q needs none
+    with np.load(files[0]) as z:
+        assert z["states"].shape == (1000, 4)  # MountainCar3D: 2 positions + 2 velocities
+    before = files[0].stat().st_mtime_ns
+    assert mod.main([cfg, "--variant", "idrrl_1k"]) == 0  # a second call loads, not re-collects
+    assert files[0].stat().st_mtime_ns == before
