@@ -16,16 +16,27 @@ import time
 def main(argv=None) -> int:
     import envs_mjx
     from jaxrl_hrc.algorithms import get_algorithm
-    from jaxrl_hrc.config import load_config, select_variants
+    from jaxrl_hrc.config import ConfigError, load_config, select_variants
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("configs", nargs="+")
     ap.add_argument("--variant", nargs="*", default=None, help="only these variants (default: all)")
     args = ap.parse_args(argv)
-    for path in args.configs:
-        cfg = load_config(path)
-        if args.variant:
-            cfg = select_variants(cfg, [n for n in args.variant if n in {v.name for v in cfg.variants}])
+    try:
+        configs = [(path, load_config(path)) for path in args.configs]
+    except ConfigError as err:  # the offending key and its allowed values, not a traceback
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    if args.variant:  # a name no config has is an error, not a silent no-op
+        known = {v.name for _, cfg in configs for v in cfg.variants}
+        missing = [n for n in args.variant if n not in known]
+        if missing:
+            print(f"--variant: no variant {missing} in {args.configs}; allowed: {', '.join(sorted(known))}",
+                  file=sys.stderr)
+            return 2
+        configs = [(p, select_variants(c, [n for n in args.variant if n in {v.name for v in c.variants}]))
+                   for p, c in configs]
+    for path, cfg in configs:
         for v in cfg.variants:
             t = time.perf_counter()
             env, _ = envs_mjx.make(v.env_name, **v.env_static)

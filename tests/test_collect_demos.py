@@ -26,3 +26,12 @@ def test_collect_demos_caches_each_variant_once(tmp_path, monkeypatch):
     before = files[0].stat().st_mtime_ns
     assert mod.main([cfg, "--variant", "idrrl_1k"]) == 0  # a second call loads, not re-collects
     assert files[0].stat().st_mtime_ns == before
+
+
+def test_collect_demos_rejects_an_unknown_variant(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("JAXRL_HRC_CACHE", str(tmp_path))
+    cfg = str(ROOT / "configs" / "quick" / "idrrl_mountain_car3d.yaml")
+    assert _script().main([cfg, "--variant", "idrrl_typo"]) == 2
+    err = capsys.readouterr().err
+    assert "idrrl_typo" in err and "idrrl_1k" in err  # the bad name and the allowed ones
+    assert not (tmp_path / "demos").exists()
