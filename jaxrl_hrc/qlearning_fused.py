@@ -119,9 +119,13 @@ class FusedCarry(NamedTuple):
 
 
 def make_spec(env, params=None, *, n_seeds, n_tilings=16, tiles_per_dim=10, table_size=4096, steps=1000,
-              block=8, num_warps=4) -> FusedSpec:
+              block=1, num_warps=1) -> FusedSpec:
     """Validated ``FusedSpec`` for ``env`` (an ``envs_mjx.MountainCar``); ``params``: its
-    (static here) env params, default ``env.default_params()``."""
+    (static here) env params, default ``env.default_params()``.
+
+    ``block`` (seeds per kernel program) and ``num_warps`` default to 1 x 1, the fastest of
+    13 configurations measured on an H100 at 4,096 seeds (session 11: 9.9e8 agent-steps/s vs
+    4.6e8 at 8 x 2 and 3.0e8 at 8 x 4; ``docs/results/raw/qlearning_fused.json``)."""
     from envs_mjx.mountain_car import MountainCar
 
     if not isinstance(env, MountainCar):

@@ -198,7 +198,7 @@ def main(argv=None):
                         "(default: 0, plus 4096 without --small)")
     p.add_argument("--fused-seeds", type=int, nargs="*", default=[256, 1024, 4096],
                    help="seed counts of the fused kernel (GPU only; hashed 4,096 slots)")
-    p.add_argument("--fused-configs", nargs="*", default=["8x4", "8x2", "16x4", "32x4"],
+    p.add_argument("--fused-configs", nargs="*", default=["1x1", "2x1", "4x1", "8x2"],
                    help="fused kernel BLOCKxWARPS (seeds per program x warps)")
     args = p.parse_args(argv)
     seeds = args.seeds or ([1, 16, 256] if args.small else [1, 16, 256, 4096, 16384])

@@ -30,11 +30,12 @@ WORKLOADS = {  # raw file -> (command, seconds)
     "ball_table.json": (["scripts/bench/ball_table.py", "--batches", "1,64,512,2048,8192", "--steps", "200"], 150),
     "qlearning.json": (["scripts/bench/qlearning.py"], 300),
     # the fused kernel next to lax.scan at 4,096 and 16,384 seeds (the full scaling is
-    # qlearning.json); session 8 on an H100: fewer warps per program was faster (8x2 best of
-    # 8x4, 8x2, 16x4, 32x4), so fewer warps and seeds per program are tried (8x2 is checked)
+    # qlearning.json); on an H100 fewer seeds and warps per program were faster (session 11:
+    # 1x1 best of 13 configurations, 1x1 is checked); 8,000 steps per call amortise the launch.
+    # The fused kernel's int32 offsets stop at 6,553 seeds of 4,096 hashed slots per tiling
     "qlearning_fused.json": (["scripts/bench/qlearning.py", "--seeds", "4096", "16384", "--table-sizes", "4096",
-                              "--fused-seeds", "4096", "16384",
-                              "--fused-configs", "8x2", "8x1", "4x1", "4x2", "16x2", "8x4"], 240),
+                              "--steps", "8000", "--repeats", "5", "--fused-seeds", "4096", "6144",
+                              "--fused-configs", "1x1", "2x1", "4x1", "8x2"], 240),
     "ppo_vs_brax.json": (["scripts/bench/ppo_vs_brax.py", "--total-steps", "1000000"], 400),
     # lax.scan Q-learning with the loop as a CUDA graph (XLA command buffers incl. WHILE): at
     # 4,096 seeds a step is ~30 us of ~10 small kernels, so launch overhead may be most of it

@@ -1,0 +1,72 @@
+"""After a ``scripts/gpu/idrrl_figures.sh`` device call: its wall times and returns as one raw file.
+
+    PYTHONPATH=. python3 scripts/gpu/post_idrrl_figures.py UNPACKED_R --out docs/results/raw/idrrl_figures.json
+
+UNPACKED_R is the call's ``r/`` folder (``cat r.tar.xz.* | tar xJ``): ``jobs.txt`` (start_s,
+wall_s, rc per run) and ``idrrl/CFG/VARIANT/summary.json``. Each run's final return is set
+next to the committed CPU run of the same env and variant (``--cpu``), with
+z = (gpu - cpu) / sqrt(sem_gpu^2 + sem_cpu^2), so a device or code difference shows.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+from pathlib import Path
+
+from jaxrl_hrc.atomic import atomic_write_json
+
+CPU_RESULTS = ["docs/results/idrrl_mountain_car.json", "docs/results/idrrl_swimmers.json"]
+
+
+def read_jobs(path: Path) -> list[dict]:
+    """jobs.txt lines 'NAME rc=.. start_s=.. wall_s=..' of the figure-set runs (HRC lines dropped)."""
+    rows = []
+    for line in path.read_text().splitlines():
+        # run lines only: not the script's own "figure set: ..." line, nor the HRC suite's runs
+        if not re.match(r"\S+ rc=-?\d+ ", line) or line.startswith(("hrc_", "figure set")):
+            continue
+        kv = dict(re.findall(r"(\w+)=(\S+)", line))
+        rows.append(dict(name=line.split()[0], rc=int(kv["rc"]), start_s=int(kv["start_s"]), wall_s=int(kv["wall_s"])))
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("r_dir")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--cpu", nargs="*", default=CPU_RESULTS, help="committed summaries to compare with")
+    args = ap.parse_args(argv)
+    r = Path(args.r_dir)
+    jobs = read_jobs(r / "jobs.txt")
+    if not jobs:
+        raise SystemExit(f"{r / 'jobs.txt'}: no figure-set runs in it")
+    cpu = {(x["env"], x["variant"]): x for f in args.cpu for x in json.loads(Path(f).read_text())["runs"]}
+    runs = []
+    for summary in sorted(r.glob("idrrl/*/*/summary.json")):
+        s = json.loads(summary.read_text())
+        for x in s["runs"]:
+            c = cpu.get((x["env"], x["variant"]))
+            row = dict(env=x["env"], variant=x["variant"], n_seeds=x["n_seeds"], wall_s=s.get("wall_s"),
+                       final_return_mean=x["final_return_mean"], final_return_sem=x["final_return_sem"])
+            if c:
+                se = math.hypot(x["final_return_sem"], c["final_return_sem"])
+                row.update(cpu_final_return_mean=c["final_return_mean"], cpu_final_return_sem=c["final_return_sem"],
+                           z_vs_cpu=(x["final_return_mean"] - c["final_return_mean"]) / se if se > 0 else None)
+            runs.append(row)
+    ends = [j["start_s"] + j["wall_s"] for j in jobs]
+    info = json.loads(next(r.glob("idrrl/*/*/run_info.json")).read_text())
+    out = dict(name="idrrl_figures", device=info.get("device"), versions=info.get("versions"),
+               git_revision=info.get("git_revision"), n_runs=len(jobs),
+               n_finished=sum(j["rc"] == 0 for j in jobs),
+               first_start_to_last_end_s=max(ends) - min(j["start_s"] for j in jobs),
+               unfinished=[j["name"] for j in jobs if j["rc"] != 0], jobs=jobs, runs=runs)
+    atomic_write_json(args.out, out)
+    print(f"{out['n_finished']}/{out['n_runs']} finished; first start to last end {out['first_start_to_last_end_s']} s; "
+          f"unfinished {out['unfinished']}; wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
