@@ -51,11 +51,25 @@ class MountainCarState:
 
 
 class MountainCar(Environment):
-    """Mountain Car with ``n_axes`` position axes (static)."""
+    """Mountain Car with ``n_axes`` position axes (static).
 
-    def __init__(self, n_axes: int = 1):
+    ``push`` (static) picks how an action becomes its per-axis push: "gather" (default) indexes
+    the action table, which keeps float64 steps bit-exact with Gymnasium on XLA:CPU; "compare"
+    computes the same -1/0/+1 from two compares, so that a GPU can fuse the velocity update
+    into the rest of the step (the gather form compiles to one more kernel per step than
+    gymnax's on an H100). Both give the same push, but XLA:CPU then compiles the float64 step
+    differently: 23 of 2,000 test transitions differ from Gymnasium's by up to 5.6e-17, so
+    "compare" is not the default (its GPU speed is not measured yet).
+    """
+
+    PUSH_FORMS = ("gather", "compare")
+
+    def __init__(self, n_axes: int = 1, push: str = "gather"):
         if int(n_axes) not in (1, 2, 3):
             raise ValueError(f"n_axes must be 1, 2 or 3, got {n_axes!r}")
+        if push not in self.PUSH_FORMS:
+            raise ValueError(f"push must be one of {self.PUSH_FORMS}, got {push!r}")
+        self.push = push
         self.n_axes = int(n_axes)
         self.name = f"MountainCar{self.n_axes + 1}D"
         # push per action and axis, in {-1, 0, +1}
@@ -67,6 +81,9 @@ class MountainCar(Environment):
                 table[1 + 2 * i, i] = -1.0
                 table[2 + 2 * i, i] = 1.0
         self._push = table
+        # per axis, the action that pushes it left and the one that pushes it right ("compare")
+        self._left = np.array([np.flatnonzero(table[:, i] == -1.0)[0] for i in range(self.n_axes)], np.int32)
+        self._right = np.array([np.flatnonzero(table[:, i] == 1.0)[0] for i in range(self.n_axes)], np.int32)
 
     def default_params(self) -> MountainCarParams:
         if self.n_axes == 1:
@@ -101,10 +118,16 @@ class MountainCar(Environment):
         )
         return self._obs(state), state
 
-    def step_env(self, key, state, action, params):
+    def push_of(self, action, dtype):
+        """Per-axis push in {-1, 0, +1} of ``action`` (int scalar), shape [n_axes]."""
+        if self.push == "compare":
+            return (action == self._right).astype(dtype) - (action == self._left).astype(dtype)
         # a table gather, not arithmetic on the action: the arithmetic form changes how XLA:CPU
         # vectorises the step (cos included) and loses float64 bit-exactness with Gymnasium
-        push = jnp.asarray(self._push, state.velocity.dtype)[action]
+        return jnp.asarray(self._push, dtype)[action]
+
+    def step_env(self, key, state, action, params):
+        push = self.push_of(action, state.velocity.dtype)
         x, v = state.position, state.velocity
         # same operation order as Gymnasium's ``velocity += (a-1)*force + cos(3x)*(-gravity)``
         # (right-hand side summed first), for bit-exactness in float64
@@ -139,4 +162,5 @@ class MountainCar(Environment):
         return spaces.Discrete(self.n_actions)
 
     def __repr__(self):
-        return f"MountainCar(n_axes={self.n_axes})"
+        extra = "" if self.push == "gather" else f", push={self.push!r}"
+        return f"MountainCar(n_axes={self.n_axes}{extra})"

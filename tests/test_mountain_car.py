@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import envs_mjx
-from envs_mjx.mountain_car import MountainCarState
+from envs_mjx.mountain_car import MountainCar, MountainCarState
 
 
 def _gym_transitions(n, seed, dtype):
@@ -198,3 +198,24 @@ def test_constant_reward_path_equals_traced_params_path():
     paid = params.replace(goal_reward=100.0)
     assert float(jax.jit(lambda s: env.step(key, s, 2, paid))(at_goal)[2]) == 100.0
     assert float(jax.jit(lambda s: env.step(key, s, 2, paid))(away)[2]) == -1.0
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_compare_push_equals_the_action_table(k):
+    """push="compare" (two compares, no gather) gives every action's table row exactly, and
+    the same float32 step as the default gather form."""
+    gather, compare = MountainCar(k), MountainCar(k, push="compare")
+    for a in range(gather.n_actions):
+        np.testing.assert_array_equal(np.asarray(compare.push_of(jnp.int32(a), jnp.float32)), gather._push[a])
+    params = gather.default_params()
+    rng = np.random.default_rng(k)
+    n = 256
+    s = MountainCarState(jnp.asarray(rng.uniform(-1.2, 0.6, (n, k)), jnp.float32),
+                         jnp.asarray(rng.uniform(-0.07, 0.07, (n, k)), jnp.float32), jnp.zeros((n,), jnp.int32))
+    a = jnp.asarray(rng.integers(gather.n_actions, size=n), jnp.int32)
+    keys = jax.random.split(jax.random.PRNGKey(0), n)
+    out = [jax.vmap(e.step_env, (0, 0, 0, None))(keys, s, a, params) for e in (gather, compare)]
+    for leaf_g, leaf_c in zip(jax.tree.leaves(out[0]), jax.tree.leaves(out[1])):
+        np.testing.assert_allclose(np.asarray(leaf_g, np.float64), np.asarray(leaf_c, np.float64), rtol=0, atol=1e-7)
+    with pytest.raises(ValueError, match="push must be one of"):
+        MountainCar(k, push="table")

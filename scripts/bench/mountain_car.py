@@ -2,7 +2,8 @@
 
 Both run the same program shape: ``vmap`` over the batch inside one ``lax.scan`` over
 steps, random actions, auto-reset (ours: ``envs_mjx.AutoReset``; gymnax: its built-in
-``step`` auto-reset). Compile excluded; fastest of ``--repeats`` timed calls.
+``step`` auto-reset). Compile excluded; fastest of ``--repeats`` timed calls. Rows
+``envs_mjx_compare`` time ours with ``MountainCar(push="compare")`` (no action-table gather).
 
   PYTHONPATH=. python3 scripts/bench/mountain_car.py --out mc.json
 """
@@ -41,6 +42,12 @@ def ours_program(batch, steps):
     return random_rollout_program(envs_mjx.AutoReset(env), params, batch, steps)
 
 
+def ours_compare_program(batch, steps):
+    """Ours with ``push="compare"`` (no action-table gather; see ``envs_mjx.mountain_car``)."""
+    env = envs_mjx.MountainCar(1, push="compare")
+    return random_rollout_program(envs_mjx.AutoReset(env), env.default_params(), batch, steps)
+
+
 def gymnax_program(batch, steps):
     import gymnax
 
@@ -64,11 +71,12 @@ def main():
     doc = {"benchmark": "mountain_car_env", "device": device_kind(), "jax": jax.__version__,
            "dtype": str(jnp.zeros(()).dtype), "results": []}
     sweep_batches(doc, args.out, "envs_mjx", ours_program, batches, args.steps, 20.0, {}, args.repeats)
+    sweep_batches(doc, args.out, "envs_mjx_compare", ours_compare_program, batches, args.steps, 20.0, {}, args.repeats)
     if not args.no_peer:
         sweep_batches(doc, args.out, "gymnax", gymnax_program, batches, args.steps, 20.0, {}, args.repeats)
     if args.hlo_batch:  # where a latency-bound step loop spends its time: the kernels per iteration
         doc["loop_body_ops"] = {"batch": args.hlo_batch}
-        makers = [("envs_mjx", ours_program)] + ([] if args.no_peer else [("gymnax", gymnax_program)])
+        makers = [("envs_mjx", ours_program), ("envs_mjx_compare", ours_compare_program)] + ([] if args.no_peer else [("gymnax", gymnax_program)])
         for impl, make in makers:
             text = make(args.hlo_batch, 100).lower(jax.random.PRNGKey(0)).compile().as_text()
             with open(f"{args.out}.{impl}.hlo.txt", "w") as f:

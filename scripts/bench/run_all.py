@@ -111,10 +111,13 @@ def collect(raw: Path, old: dict) -> list[dict]:
     if mc:
         ours = _best(mc["results"], "envs_mjx")
         peer = _best(mc["results"], "gymnax", batch=ours["batch"])
-        ratios = {r["batch"]: round(r["steps_per_s"] / p["steps_per_s"], 3) for r in mc["results"] if r["impl"] == "envs_mjx"
-                  for p in mc["results"] if p["impl"] == "gymnax" and p["batch"] == r["batch"]}
+        def ratios(impl):
+            return {r["batch"]: round(r["steps_per_s"] / p["steps_per_s"], 3) for r in mc["results"] if r["impl"] == impl
+                    for p in mc["results"] if p["impl"] == "gymnax" and p["batch"] == r["batch"]}
+        compare = ratios("envs_mjx_compare")  # MountainCar(push="compare") rows, where the raw file has them
         entries["mountain_car_env"] = dict(entry(mc, "mountain_car_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
-                                                 notes=f"MountainCar2D random actions, auto-reset; ours/gymnax by batch: {ratios}",
+                                                 notes=f"MountainCar2D random actions, auto-reset; ours/gymnax by batch: {ratios('envs_mjx')}"
+                                                       + (f"; with push='compare': {compare}" if compare else ""),
                                                  peer="gymnax MountainCar-v0", peer_steps_per_s=peer and peer["steps_per_s"]),
                                            device=mc["device"])
     sw = load("swimmer.json")
