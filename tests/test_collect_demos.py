@@ -1,23 +1,17 @@
 """scripts/collect_demos.py fills the demonstration cache a device call carries."""
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 
+from scripts import collect_demos
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("collect_demos", ROOT / "scripts" / "collect_demos.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def test_collect_demos_caches_each_variant_once(tmp_path, monkeypatch):
     monkeypatch.setenv("JAXRL_HRC_CACHE", str(tmp_path))
     cfg = str(ROOT / "configs" / "quick" / "idrrl_mountain_car3d.yaml")
-    mod = _script()
+    mod = collect_demos
     assert mod.main([cfg, "--variant", "idrrl_1k", "q"]) == 0
     files = sorted((tmp_path / "demos").glob("*.npz"))
     assert [f.name.split("_")[:2] for f in files] == [["random", "1000"]]  # q needs none
@@ -31,7 +25,7 @@ def test_collect_demos_caches_each_variant_once(tmp_path, monkeypatch):
 def test_collect_demos_rejects_an_unknown_variant(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("JAXRL_HRC_CACHE", str(tmp_path))
     cfg = str(ROOT / "configs" / "quick" / "idrrl_mountain_car3d.yaml")
-    assert _script().main([cfg, "--variant", "idrrl_typo"]) == 2
+    assert collect_demos.main([cfg, "--variant", "idrrl_typo"]) == 2
     err = capsys.readouterr().err
     assert "idrrl_typo" in err and "idrrl_1k" in err  # the bad name and the allowed ones
     assert not (tmp_path / "demos").exists()

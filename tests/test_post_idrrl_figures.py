@@ -36,6 +36,10 @@ def test_jobs_and_returns_against_cpu(tmp_path):
     assert by["q"]["z_vs_cpu"] == pytest.approx(-8.0 / 5.0)  # (-100 - -92) / hypot(3, 4)
     assert "z_vs_cpu" not in by["idrrl"]  # no CPU run of that variant to compare with
     assert math.isclose(by["q"]["cpu_final_return_mean"], -92.0)
+    # --names keeps this call's runs only (a resumed call's jobs.txt holds older lines too)
+    assert post_idrrl_figures.main([str(r), "--out", str(out), "--cpu", str(cpu), "--names", "mc3d_q"]) == 0
+    d = json.loads(out.read_text())
+    assert d["n_runs"] == 1 and d["unfinished"] == [] and d["first_start_to_last_end_s"] == 136
 
 
 def test_no_runs_is_a_clear_error(tmp_path):

@@ -25,15 +25,7 @@ for spec in $SPECS; do
   done
 done
 wait
-python3 - $R/jobs.txt $names <<'PY' | tee -a $R/jobs.txt
-import re, sys
-names = set(sys.argv[2:])  # this call's runs (jobs.txt may hold a resumed call's lines too)
-rows = [dict(re.findall(r"(\w+)=(\S+)", l)) | {"name": l.split()[0]} for l in open(sys.argv[1])
-        if " rc=" in l and l.split()[0] in names]
-ok = [r for r in rows if r["rc"] == "0"]
-end = max(int(r["start_s"]) + int(r["wall_s"]) for r in rows)
-print(f"figure set: {len(ok)}/{len(rows)} runs rc=0; first start to last finish {end - min(int(r['start_s']) for r in rows)} s")
-PY
+python3 scripts/gpu/post_idrrl_figures.py $R --out $R/idrrl_figures.json --names $names | tee -a $R/jobs.txt
 [ "$GPU" = cuda ] && nvidia-smi --query-gpu=name,memory.used --format=csv >> $R/machine.txt 2>&1
 echo quit | nvidia-cuda-mps-control 2>/dev/null
 pack

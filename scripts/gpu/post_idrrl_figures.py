@@ -1,6 +1,9 @@
-"""After a ``scripts/gpu/idrrl_figures.sh`` device call: its wall times and returns as one raw file.
+"""A ``scripts/gpu/idrrl_figures.sh`` call's wall times and returns as one raw file.
 
     PYTHONPATH=. python3 scripts/gpu/post_idrrl_figures.py UNPACKED_R --out docs/results/raw/idrrl_figures.json
+
+The device script runs it at its end (on ``$R``, ``--names`` its own runs) and prints the set's
+wall time; on the CPU machine it can be run again on the unpacked folder.
 
 UNPACKED_R is the call's ``r/`` folder (``cat r.tar.xz.* | tar xJ``): ``jobs.txt`` (start_s,
 wall_s, rc per run) and ``idrrl/CFG/VARIANT/summary.json``. Each run's final return is set
@@ -20,12 +23,15 @@ from jaxrl_hrc.atomic import atomic_write_json
 CPU_RESULTS = ["docs/results/idrrl_mountain_car.json", "docs/results/idrrl_swimmers.json"]
 
 
-def read_jobs(path: Path) -> list[dict]:
-    """jobs.txt lines 'NAME rc=.. start_s=.. wall_s=..' of the figure-set runs (HRC lines dropped)."""
+def read_jobs(path: Path, names=None) -> list[dict]:
+    """jobs.txt lines 'NAME rc=.. start_s=.. wall_s=..' of the figure-set runs (HRC lines dropped;
+    only ``names`` if given: a resumed call's jobs.txt also holds the earlier call's lines)."""
     rows = []
     for line in path.read_text().splitlines():
         # run lines only: not the script's own "figure set: ..." line, nor the HRC suite's runs
         if not re.match(r"\S+ rc=-?\d+ ", line) or line.startswith(("hrc_", "figure set")):
+            continue
+        if names and line.split()[0] not in names:
             continue
         kv = dict(re.findall(r"(\w+)=(\S+)", line))
         rows.append(dict(name=line.split()[0], rc=int(kv["rc"]), start_s=int(kv["start_s"]), wall_s=int(kv["wall_s"])))
@@ -37,9 +43,10 @@ def main(argv=None) -> int:
     ap.add_argument("r_dir")
     ap.add_argument("--out", required=True)
     ap.add_argument("--cpu", nargs="*", default=CPU_RESULTS, help="committed summaries to compare with")
+    ap.add_argument("--names", nargs="*", help="only these runs of jobs.txt (default: all but the HRC suite's)")
     args = ap.parse_args(argv)
     r = Path(args.r_dir)
-    jobs = read_jobs(r / "jobs.txt")
+    jobs = read_jobs(r / "jobs.txt", set(args.names or ()))
     if not jobs:
         raise SystemExit(f"{r / 'jobs.txt'}: no figure-set runs in it")
     cpu = {(x["env"], x["variant"]): x for f in args.cpu for x in json.loads(Path(f).read_text())["runs"]}
@@ -56,15 +63,16 @@ def main(argv=None) -> int:
                            z_vs_cpu=(x["final_return_mean"] - c["final_return_mean"]) / se if se > 0 else None)
             runs.append(row)
     ends = [j["start_s"] + j["wall_s"] for j in jobs]
-    info = json.loads(next(r.glob("idrrl/*/*/run_info.json")).read_text())
+    info_file = next(r.glob("idrrl/*/*/run_info.json"), None)  # none if no run got as far as starting
+    info = json.loads(info_file.read_text()) if info_file else {}
     out = dict(name="idrrl_figures", device=info.get("device"), versions=info.get("versions"),
                git_revision=info.get("git_revision"), n_runs=len(jobs),
                n_finished=sum(j["rc"] == 0 for j in jobs),
                first_start_to_last_end_s=max(ends) - min(j["start_s"] for j in jobs),
                unfinished=[j["name"] for j in jobs if j["rc"] != 0], jobs=jobs, runs=runs)
     atomic_write_json(args.out, out)
-    print(f"{out['n_finished']}/{out['n_runs']} finished; first start to last end {out['first_start_to_last_end_s']} s; "
-          f"unfinished {out['unfinished']}; wrote {args.out}")
+    print(f"figure set: {out['n_finished']}/{out['n_runs']} runs rc=0; first start to last finish "
+          f"{out['first_start_to_last_end_s']} s; unfinished {out['unfinished']}; wrote {args.out}")
     return 0
 
 
