@@ -13,7 +13,9 @@ source scripts/gpu/common.sh
 GPU=${GPU:-cuda}; CFG_DIR=${CFG_DIR:-configs}
 [ "$GPU" = cuda ] && mps_start
 RUN="python3 -m jaxrl_hrc.cli run"
-NOPLOT="--quiet --set run.plots=false --set run.checkpoint=false"
+# progress bars stay on: each run's log then shows its steps and elapsed time at every chunk, so a
+# run stopped by LIMIT still tells how far it got (and tqdm's estimate of the rest)
+NOPLOT="--set run.plots=false --set run.checkpoint=false"
 i=0; names=""
 SPECS=${SPECS:-mountain_car3d:q,drrl_d1,drrl_d2,drrl_d3,idrrl_good,idrrl_bad,idrrl_random,idrrl_1k,idrrl_10k,idrrl_25k \
 mountain_car4d:q,idrrl_random swimmer3:q,idrrl swimmer6:q,idrrl}
