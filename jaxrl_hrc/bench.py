@@ -105,6 +105,10 @@ def while_body_ops(hlo_text: str) -> list[dict]:
     return out
 
 
+# the CPU backend's loops of jax.random (threefry and the samplers built on it): one kernel on a GPU
+CPU_ONLY_LOOPS = ("threefry", "_uniform", "_randint", "_gamma", "_shuffle", "permutation")
+
+
 def loop_iterations(hlo_text: str, unknown_trip_count: int = 1, skip_op_names: tuple = ()) -> dict:
     """Loop iterations that one run of a compiled HLO module's entry computation executes,
     nested loops multiplied out: ``{"total": n, "loops": [(nesting, n), ...]}`` for the

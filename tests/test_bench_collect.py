@@ -119,3 +119,17 @@ def test_loop_iterations_multiplies_nested_trip_counts():
     assert sorted(got["loops"], key=lambda t: t[1]) == [("4", 4), ("7", 7), ("3 x (1 + 5)", 18)]
     assert loop_iterations(text, unknown_trip_count=1)["total"] == 18 + 1 + 7
     assert loop_iterations(jax.jit(jnp.sin).lower(jnp.ones(3)).compile().as_text())["total"] == 0
+
+
+def test_a_qlearning_update_runs_one_loop_iteration_per_step_plus_the_evaluation():
+    """scripts/bench/config_loop_iterations.py on the quick MC3D config: the count grows by
+    one per env step (the step holds no loop) and adds the evaluation's eval_max_steps."""
+    from jaxrl_hrc.config import load_config
+    from scripts.bench import config_loop_iterations
+
+    q = load_config(ROOT / "configs" / "quick" / "idrrl_mountain_car3d.yaml").variants[0]
+    assert q.name == "q" and q.static["eval_max_steps"] == 500
+    for steps in (7, 13):
+        got = config_loop_iterations.variant_loops(q, steps)
+        assert got["total"] == steps + 500, got
+        assert sorted(n for _, n in got["loops"]) == sorted([steps, 500])

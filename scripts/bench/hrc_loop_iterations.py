@@ -20,12 +20,10 @@ import jax
 import jax.numpy as jnp
 
 import envs_mjx
-from jaxrl_hrc.bench import loop_iterations, write_json
+from jaxrl_hrc.bench import CPU_ONLY_LOOPS, loop_iterations, write_json
 from jaxrl_hrc.hrc.regimes import by_group, suite_regimes
 from jaxrl_hrc.hrc.suite_config import load_suite
 from jaxrl_hrc.ppo.train import default_hparams, make_trainer
-
-CPU_ONLY_LOOPS = ("threefry", "_uniform", "_randint", "_gamma", "_shuffle", "permutation")
 
 
 def group_update_loops(static: dict, env_static: dict) -> dict:
