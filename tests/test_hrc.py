@@ -190,7 +190,9 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     from scripts.ball_table_pd_baseline import run_grid
 
     ret, *_ = run_grid(on_disk["pd_alone"]["P"], on_disk["pd_alone"]["D"], 2)
-    np.testing.assert_allclose(ret.mean(-1), pd, atol=2e-3)
+    # the same simulations in other batch shapes: float32 returns of ~300 over 400 steps differ in
+    # rounding (7e-6 relative seen with the 2026-12-17 wheels), and hrc.json keeps 3 decimals
+    np.testing.assert_allclose(ret.mean(-1), pd, rtol=2e-5, atol=2e-3)
     # the policies evaluated are those the sweep trained: the checkpoints' final carries
     from jaxrl_hrc.hrc.suite import final_policies
     from jaxrl_hrc.hrc.suite_config import group_experiment
