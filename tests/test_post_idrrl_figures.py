@@ -30,6 +30,7 @@ def test_jobs_and_returns_against_cpu(tmp_path):
     assert post_idrrl_figures.main([str(r), "--out", str(out), "--cpu", str(cpu)]) == 0
     d = json.loads(out.read_text())
     assert d["device"] == "GPU X" and d["n_runs"] == 2 and d["n_finished"] == 1
+    assert [j["platform"] for j in d["jobs"]] == ["cuda", "cuda"]
     assert d["unfinished"] == ["mc3d_idrrl"]
     assert d["first_start_to_last_end_s"] == 7 + 534 - 6
     by = {x["variant"]: x for x in d["runs"]}
@@ -46,3 +47,22 @@ def test_no_runs_is_a_clear_error(tmp_path):
     (tmp_path / "jobs.txt").write_text("hrc_A rc=0 start_s=1 wall_s=2 platform=cuda\n")
     with pytest.raises(SystemExit, match="no figure-set runs"):
         post_idrrl_figures.main([str(tmp_path), "--out", str(tmp_path / "o.json")])
+
+
+def test_runs_on_the_host_cpu_keep_their_platform_and_device(tmp_path):
+    """CPU_RUNS puts some runs on the host's CPU: the card stays the set's device, and
+    each job and run says where it ran."""
+    (tmp_path / "jobs.txt").write_text("mc3d_q rc=0 start_s=5 wall_s=140 platform=cpu cores=0\n"
+                                       "sw6_q rc=0 start_s=6 wall_s=400 platform=cuda cores=1\n")
+    for cfg, device in (("mc3d", "cpu (Host CPU)"), ("sw6", "GPU X")):
+        d = tmp_path / "idrrl" / cfg / "q"
+        d.mkdir(parents=True)
+        d.joinpath("summary.json").write_text(json.dumps(_summary(cfg, "q", -1.0, 1.0)))
+        d.joinpath("run_info.json").write_text(json.dumps(dict(device=device, versions={})))
+    out = tmp_path / "out.json"
+    assert post_idrrl_figures.main([str(tmp_path), "--out", str(out), "--cpu"]) == 0
+    d = json.loads(out.read_text())
+    assert d["device"] == "GPU X" and d["devices"] == ["GPU X", "cpu (Host CPU)"]
+    assert {j["name"]: j["platform"] for j in d["jobs"]} == {"mc3d_q": "cpu", "sw6_q": "cuda"}
+    assert {x["env"]: x["device"] for x in d["runs"]} == {"mc3d": "cpu (Host CPU)", "sw6": "GPU X"}
+    assert d["first_start_to_last_end_s"] == 6 + 400 - 5

@@ -7,6 +7,10 @@
 # Carry .site/siteX.tar.xz and .cache_demos (the demonstrations, so none is re-collected here;
 # made by scripts/collect_demos.py, see scripts/gpu/fetch_bundle_wheels.sh).
 # Results: $OUT/r.tar.xz.NN (summaries, Parquet, logs; no plots, no checkpoints).
+# CPU_RUNS="mountain_car3d swimmer3_q" runs those configs' (or CFG_VARIANT runs') jobs on the host's
+# CPU cores instead (one pinned core each, JAX_PLATFORMS=cpu), so that fewer processes share the
+# card with the Swimmer runs that bound the set's wall time; jobs.txt and the raw file record each
+# run's platform and device.
 # A CPU dry run: NO_BUNDLE=1 GPU=cpu CFG_DIR=configs/quick SPECS="swimmer3:q" LIMIT=300 OUT=/tmp/o bash scripts/gpu/idrrl_figures.sh
 set -u
 source scripts/gpu/common.sh
@@ -22,7 +26,8 @@ mountain_car4d:q,idrrl_random swimmer3:q,idrrl swimmer6:q,idrrl}
 for spec in $SPECS; do
   cfg=${spec%%:*}
   for v in $(echo "${spec#*:}" | tr , " "); do
-    job "${cfg}_$v" $(( i % $(nproc) )) $GPU $RUN $CFG_DIR/idrrl_$cfg.yaml --variant $v --out $R/idrrl/$cfg/$v $NOPLOT
+    plat=$GPU; case " ${CPU_RUNS:-} " in *" $cfg "*|*" ${cfg}_$v "*) plat=cpu ;; esac
+    job "${cfg}_$v" $(( i % $(nproc) )) $plat $RUN $CFG_DIR/idrrl_$cfg.yaml --variant $v --out $R/idrrl/$cfg/$v $NOPLOT
     i=$(( i + 1 )); names="$names ${cfg}_$v"
   done
 done

@@ -34,7 +34,8 @@ def read_jobs(path: Path, names=None) -> list[dict]:
         if names and line.split()[0] not in names:
             continue
         kv = dict(re.findall(r"(\w+)=(\S+)", line))
-        rows.append(dict(name=line.split()[0], rc=int(kv["rc"]), start_s=int(kv["start_s"]), wall_s=int(kv["wall_s"])))
+        rows.append(dict(name=line.split()[0], rc=int(kv["rc"]), start_s=int(kv["start_s"]), wall_s=int(kv["wall_s"]),
+                         platform=kv.get("platform")))
     return rows
 
 
@@ -50,12 +51,16 @@ def main(argv=None) -> int:
     if not jobs:
         raise SystemExit(f"{r / 'jobs.txt'}: no figure-set runs in it")
     cpu = {(x["env"], x["variant"]): x for f in args.cpu for x in json.loads(Path(f).read_text())["runs"]}
+    # a run writes run_info.json when it starts, summary.json when it ends
+    infos = {f.parent: json.loads(f.read_text()) for f in sorted(r.glob("idrrl/*/*/run_info.json"))}
     runs = []
     for summary in sorted(r.glob("idrrl/*/*/summary.json")):
         s = json.loads(summary.read_text())
+        run_info = infos.get(summary.parent, {})
         for x in s["runs"]:
             c = cpu.get((x["env"], x["variant"]))
             row = dict(env=x["env"], variant=x["variant"], n_seeds=x["n_seeds"], wall_s=s.get("wall_s"),
+                       device=run_info.get("device"),
                        final_return_mean=x["final_return_mean"], final_return_sem=x["final_return_sem"])
             if c:
                 se = math.hypot(x["final_return_sem"], c["final_return_sem"])
@@ -63,9 +68,11 @@ def main(argv=None) -> int:
                            z_vs_cpu=(x["final_return_mean"] - c["final_return_mean"]) / se if se > 0 else None)
             runs.append(row)
     ends = [j["start_s"] + j["wall_s"] for j in jobs]
-    info_file = next(r.glob("idrrl/*/*/run_info.json"), None)  # none if no run got as far as starting
-    info = json.loads(info_file.read_text()) if info_file else {}
-    out = dict(name="idrrl_figures", device=info.get("device"), versions=info.get("versions"),
+    # none if no run got as far as starting; with CPU_RUNS some ran on the host CPU: name the card
+    on_card = [i for i in infos.values() if not str(i.get("device", "")).startswith("cpu")]
+    info = (on_card or list(infos.values()) or [{}])[0]
+    out = dict(name="idrrl_figures", device=info.get("device"),
+               devices=sorted({i["device"] for i in infos.values() if i.get("device")}), versions=info.get("versions"),
                git_revision=info.get("git_revision"), n_runs=len(jobs),
                n_finished=sum(j["rc"] == 0 for j in jobs),
                first_start_to_last_end_s=max(ends) - min(j["start_s"] for j in jobs),
