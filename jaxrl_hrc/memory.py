@@ -35,7 +35,10 @@ def plan_groups(batch_size: int, bytes_per_element: int, n_devices: int, free_by
                 max_per_group: int = 0, usable_fraction: float = 0.6) -> list[tuple[int, int]]:
     """Split ``batch_size`` elements into sequential ``(start, stop)`` groups that fit.
 
-    ``free_bytes`` is per device; each device holds ``group / n_devices`` elements.
+    ``free_bytes`` is per device; each device holds ``group / n_devices`` elements. Groups are
+    balanced (only the last may be smaller, and the sweep pads it to the others' shape), so every
+    group runs the same compiled program: 20 seeds with room for 18 become 10 + 10, not 18 + 2, which would
+    compile a second program and run 2 seeds as slowly as 18 on a GPU.
     """
     need = bytes_per_element * PEAK_FACTOR
     per_device = int(free_bytes * usable_fraction // max(need, 1))
@@ -49,4 +52,8 @@ def plan_groups(batch_size: int, bytes_per_element: int, n_devices: int, free_by
     if max_per_group:
         group = min(group, max_per_group)
     group = max(1, min(group, batch_size))
+    n_groups = -(-batch_size // group)
+    # the balanced size, rounded up to whole rows per device (never above the size that fits)
+    balanced = -(-batch_size // n_groups)
+    group = min(group, -(-balanced // n_devices) * n_devices)
     return [(s, min(s + group, batch_size)) for s in range(0, batch_size, group)]

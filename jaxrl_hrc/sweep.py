@@ -63,33 +63,33 @@ def _all_finite(carry):
 
 
 class _Compiled:
-    """The jitted pieces of one variant (compiled once per static config and chunk size)."""
+    """The jitted pieces of one variant (each compiled once per static config and group shape)."""
 
     def __init__(self, trainer):
         self.trainer = trainer
         self.init = jax.jit(jax.vmap(trainer.init))
         self.metrics = jax.jit(jax.vmap(trainer.metrics))
         self.latest_return = jax.jit(_latest_return)
-        self._chunks = {}
+        trainer = self.trainer
 
-    def chunk(self, n: int):
-        """``(carry, bad, hparams, env_params) -> (carry, bad)`` over ``n`` updates, batched.
+        def sweep_chunk(c, bad, h, p, n):
+            def body(_, state):
+                c, bad = state
+                c = trainer.update(c, h, p)
+                return c, bad | ~_all_finite(c)
+
+            return jax.lax.fori_loop(0, n, body, (c, bad))
+
+        # the number of updates is a traced argument, so a shorter last chunk reuses the program
+        # (a static length would compile a second one: ~50 s for Swimmer6 IDRRL on a GPU)
+        self._chunk = jax.jit(jax.vmap(sweep_chunk, in_axes=(0, 0, 0, 0, None)), donate_argnums=(0, 1))
+
+    def chunk(self, carry, bad, hparams, env_params, n: int):
+        """``(carry, bad)`` after ``n`` more updates of the batch, one compiled program for any ``n``.
 
         ``bad`` turns true for an element once its carry holds a NaN/Inf after any update.
         """
-        if n not in self._chunks:
-            trainer = self.trainer
-
-            def fn(c, bad, h, p):
-                def body(state, _):
-                    c, bad = state
-                    c = trainer.update(c, h, p)
-                    return (c, bad | ~_all_finite(c)), None
-
-                return jax.lax.scan(body, (c, bad), None, length=n)[0]
-
-            self._chunks[n] = jax.jit(jax.vmap(fn), donate_argnums=(0, 1))
-        return self._chunks[n]
+        return self._chunk(carry, bad, hparams, env_params, np.int32(n))
 
 
 def _episode_log(carry):
@@ -115,13 +115,17 @@ def _latest_return(carry):
     return jnp.sum(jnp.where(has, last, 0.0)) / jnp.maximum(jnp.sum(has), 1)
 
 
-def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_base, chunks: int,
+def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ckpt_path, meta_base, chunks: int,
                checkpoint: bool, resume: bool, progress):
-    """Run one memory group to the end; returns (metrics as numpy, nan_flag)."""
+    """Run one memory group to the end; returns (metrics as numpy, nan_flag).
+
+    The group is padded to ``group_size`` (then to whole rows per device), so a smaller last
+    group runs the program compiled for the others.
+    """
     trainer = comp.trainer
     n_dev = mesh.devices.size
     size = len(idx)
-    target = padded_size(size, n_dev)
+    target = padded_size(max(size, group_size), n_dev)
     inputs = pad_batch(take((batch.keys, batch.hparams, batch.env_params), idx), size, target)
     keys, hp, ep = shard_batch(inputs, mesh)
     k = max(1, math.ceil(trainer.n_updates / chunks))
@@ -145,7 +149,7 @@ def _run_group(comp: _Compiled, name: str, batch, idx, mesh, ckpt_path, meta_bas
     while done < trainer.n_updates:
         n = min(k, trainer.n_updates - done)
         t0 = time.perf_counter()
-        carry, bad = comp.chunk(n)(carry, shard_batch(nan_flag, mesh), hp, ep)
+        carry, bad = comp.chunk(carry, shard_batch(nan_flag, mesh), hp, ep, n)
         jax.block_until_ready(carry)
         done += n
         chunk_s.append(round(time.perf_counter() - t0, 3))
@@ -204,7 +208,7 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         with tqdm(total=total, desc=v.name, unit="step", unit_scale=True, disable=not (show_progress and writer)) as bar:
             for gi, (start, stop) in enumerate(groups):
                 meta = {"fingerprint": fingerprint, "variant": v.name, "group": [start, stop]}
-                parts.append(_run_group(comp, v.name, batch, np.arange(start, stop), mesh,
+                parts.append(_run_group(comp, v.name, batch, np.arange(start, stop), groups[0][1], mesh,
                                         ckpt_dir / f"{v.name}__g{gi}.npz", meta, cfg.run["chunks"],
                                         cfg.run["checkpoint"], resume, bar))
         metrics = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}

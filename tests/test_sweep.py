@@ -1,6 +1,7 @@
 """Sweep engine: grids, batch stacking, sharding equality, chunking, kill -9 + resume, NaN flags."""
 import dataclasses
 import json
+import logging
 import math
 import os
 import signal
@@ -9,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
@@ -66,10 +68,14 @@ def test_results_folder_and_batch_equals_single_runs(tmp_path):
     np.testing.assert_array_equal(np.asarray(t["return"])[sel], np.asarray(t1["return"]))
 
 
-def test_memory_groups_give_identical_results(tmp_path):
+def test_memory_groups_give_identical_results(tmp_path, caplog):
     run_experiment(parse_config(_cfg(seeds=5)), tmp_path / "a", show_progress=False)
-    run_experiment(parse_config(_cfg(seeds=5, group=2)), tmp_path / "b", show_progress=False)
+    with jax.log_compiles(), caplog.at_level(logging.WARNING):
+        run_experiment(parse_config(_cfg(seeds=5, group=2)), tmp_path / "b", show_progress=False)
     assert _table(tmp_path / "a" / "metrics.parquet") == _table(tmp_path / "b" / "metrics.parquet")
+    # groups of 2, 2 and 1 (padded to 2) and chunks of 4, 4 and 2 updates share one program
+    compiles = [r.getMessage() for r in caplog.records if r.getMessage().startswith("Compiling ")]
+    assert sum("sweep_chunk" in m for m in compiles) == 1, compiles
     assert len(list((tmp_path / "b" / "checkpoints").glob("*.npz"))) == 3
     # each checkpoint records every chunk's wall time (10 updates in 3 chunks -> 3 entries)
     with np.load(tmp_path / "b" / "checkpoints" / "random__g0.npz") as z:
@@ -80,6 +86,10 @@ def test_memory_groups_give_identical_results(tmp_path):
 def test_plan_groups():
     assert plan_groups(10, 100, 1, 10**9) == [(0, 10)]
     assert plan_groups(10, 100, 2, 10**9, max_per_group=4) == [(0, 4), (4, 8), (8, 10)]
+    # balanced: room for 18 of 20 gives 10 + 10 (not 18 + 2); on 2 devices whole rows per device
+    assert plan_groups(20, 100, 1, 18 * 300 / 0.6) == [(0, 10), (10, 20)]
+    assert plan_groups(21, 100, 1, 18 * 300 / 0.6) == [(0, 11), (11, 21)]
+    assert plan_groups(10, 100, 2, 4 * 300 / 0.6) == [(0, 6), (6, 10)]
     groups = plan_groups(100, 1000, 1, 3000 * 10 / 0.6)  # room for 10 elements
     assert groups[0] == (0, 10) and len(groups) == 10
     with pytest.raises(MemoryError_, match=r"one batch element needs about .* MiB .* the device has .* MiB free"):
