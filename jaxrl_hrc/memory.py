@@ -1,11 +1,18 @@
-"""Memory preflight: estimate device bytes per batch element before compiling."""
+"""Memory preflight: plan device bytes per batch element, checked against the compiled program."""
 from __future__ import annotations
 
 import jax
 import numpy as np
 
-# carry in + carry out (donated, so usually aliased) + scan temporaries: a rough factor
+# Device bytes per batch element are planned as the carry's bytes times a factor. The sweep
+# plans with FIRST_GUESS_FACTOR, then checks the compiled chunk program's own peak (XLA's memory
+# analysis: arguments + outputs - donated aliases + temporaries) and replans from that if the
+# first group does not fit. Swimmer6 IDRRL (seed 000's largest carry, 1.19 GB per seed) measures
+# 1.25 on XLA:CPU. PEAK_FACTOR, the old fixed guess, stays for backends without an analysis.
+FIRST_GUESS_FACTOR = 1.5
 PEAK_FACTOR = 3.0
+# the share of the free memory a group may plan to use (the rest: other processes, fragmentation)
+USABLE_FRACTION = 0.6
 
 
 def tree_bytes(tree) -> int:
@@ -27,12 +34,35 @@ def free_device_bytes(device=None) -> int:
     return int(psutil.virtual_memory().available)
 
 
+def compiled_peak_bytes(compiled) -> int | None:
+    """Peak device bytes of a compiled program by XLA's memory analysis (per device), or None
+    where the backend gives none."""
+    try:
+        ma = compiled.memory_analysis()
+    except (AttributeError, NotImplementedError, RuntimeError):
+        return None
+    if ma is None:
+        return None
+    return int(ma.argument_size_in_bytes + ma.output_size_in_bytes - ma.alias_size_in_bytes
+               + ma.temp_size_in_bytes)
+
+
 class MemoryError_(RuntimeError):
     """The batch cannot fit even one element per device."""
 
 
+class GroupTooLarge(RuntimeError):
+    """The compiled program of a planned group needs more memory than planned; replan with
+    ``bytes_per_element`` (already including the peak, so with ``peak_factor=1``)."""
+
+    def __init__(self, bytes_per_element: int, peak: int | None, budget: int):
+        super().__init__(f"planned group needs {peak} bytes per device, {budget} usable")
+        self.bytes_per_element = bytes_per_element
+
+
 def plan_groups(batch_size: int, bytes_per_element: int, n_devices: int, free_bytes: int,
-                max_per_group: int = 0, usable_fraction: float = 0.6) -> list[tuple[int, int]]:
+                max_per_group: int = 0, usable_fraction: float = USABLE_FRACTION,
+                peak_factor: float = PEAK_FACTOR) -> list[tuple[int, int]]:
     """Split ``batch_size`` elements into sequential ``(start, stop)`` groups that fit.
 
     ``free_bytes`` is per device; each device holds ``group / n_devices`` elements. Groups are
@@ -40,12 +70,12 @@ def plan_groups(batch_size: int, bytes_per_element: int, n_devices: int, free_by
     group runs the same compiled program: 20 seeds with room for 18 become 10 + 10, not 18 + 2, which would
     compile a second program and run 2 seeds as slowly as 18 on a GPU.
     """
-    need = bytes_per_element * PEAK_FACTOR
+    need = bytes_per_element * peak_factor
     per_device = int(free_bytes * usable_fraction // max(need, 1))
     if per_device < 1:
         raise MemoryError_(
             f"memory preflight: one batch element needs about {need / 2**20:.1f} MiB "
-            f"(carry {bytes_per_element / 2**20:.1f} MiB x {PEAK_FACTOR}), but the device has "
+            f"({bytes_per_element / 2**20:.1f} MiB x {peak_factor}), but the device has "
             f"{free_bytes / 2**20:.1f} MiB free; reduce the static sizes (tables, buffers, envs)"
         )
     group = per_device * n_devices

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import time
 from pathlib import Path
@@ -19,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 import pyarrow as pa
 import yaml
+from jax.sharding import NamedSharding, PartitionSpec
 
 import envs_mjx
 from jaxrl_hrc import memory, results
@@ -29,6 +31,8 @@ from jaxrl_hrc.config import ExperimentConfig
 from jaxrl_hrc.grid import build_batch, grid_points, take
 from jaxrl_hrc.run_info import device_name, run_info
 from jaxrl_hrc.sharding import batch_mesh, gather, is_writer, pad_batch, padded_size, shard_batch
+
+log = logging.getLogger(__name__)
 
 
 class RunDirError(RuntimeError):
@@ -65,9 +69,11 @@ def _all_finite(carry):
 class _Compiled:
     """The jitted pieces of one variant (each compiled once per static config and group shape)."""
 
-    def __init__(self, trainer):
+    def __init__(self, trainer, mesh):
         self.trainer = trainer
-        self.init = jax.jit(jax.vmap(trainer.init))
+        # explicit shardings: the AOT-compiled chunk program takes exactly these, from init or itself
+        batch_sh, replicated = NamedSharding(mesh, PartitionSpec("batch")), NamedSharding(mesh, PartitionSpec())
+        self.init = jax.jit(jax.vmap(trainer.init), out_shardings=batch_sh)
         self.metrics = jax.jit(jax.vmap(trainer.metrics))
         self.latest_return = jax.jit(_latest_return)
         trainer = self.trainer
@@ -82,14 +88,24 @@ class _Compiled:
 
         # the number of updates is a traced argument, so a shorter last chunk reuses the program
         # (a static length would compile a second one: ~50 s for Swimmer6 IDRRL on a GPU)
-        self._chunk = jax.jit(jax.vmap(sweep_chunk, in_axes=(0, 0, 0, 0, None)), donate_argnums=(0, 1))
+        self._chunk = jax.jit(jax.vmap(sweep_chunk, in_axes=(0, 0, 0, 0, None)), donate_argnums=(0, 1),
+                              in_shardings=(batch_sh,) * 4 + (replicated,), out_shardings=batch_sh)
+        self._executables = {}  # batch size -> compiled chunk program
+
+    def compiled_chunk(self, carry, bad, hparams, env_params):
+        """The chunk program compiled for this batch (once per batch size); its memory analysis
+        is what the memory check reads."""
+        size = len(bad)
+        if size not in self._executables:
+            self._executables[size] = self._chunk.lower(carry, bad, hparams, env_params, np.int32(1)).compile()
+        return self._executables[size]
 
     def chunk(self, carry, bad, hparams, env_params, n: int):
         """``(carry, bad)`` after ``n`` more updates of the batch, one compiled program for any ``n``.
 
         ``bad`` turns true for an element once its carry holds a NaN/Inf after any update.
         """
-        return self._chunk(carry, bad, hparams, env_params, np.int32(n))
+        return self.compiled_chunk(carry, bad, hparams, env_params)(carry, bad, hparams, env_params, np.int32(n))
 
 
 def _episode_log(carry):
@@ -116,11 +132,12 @@ def _latest_return(carry):
 
 
 def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ckpt_path, meta_base, chunks: int,
-               checkpoint: bool, resume: bool, progress):
+               checkpoint: bool, resume: bool, progress, peak_budget: int | None = None):
     """Run one memory group to the end; returns (metrics as numpy, nan_flag).
 
     The group is padded to ``group_size`` (then to whole rows per device), so a smaller last
-    group runs the program compiled for the others.
+    group runs the program compiled for the others. With ``peak_budget`` (bytes per device), the
+    compiled program's peak is checked first: ``memory.GroupTooLarge`` if it needs more.
     """
     trainer = comp.trainer
     n_dev = mesh.devices.size
@@ -145,6 +162,13 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
         carry = shard_batch(carry_np, mesh)
     if carry is None:
         carry = comp.init(keys, hp, ep)
+    if peak_budget is not None:
+        peak = memory.compiled_peak_bytes(comp.compiled_chunk(carry, shard_batch(nan_flag, mesh), hp, ep))
+        per_device = target // n_dev
+        if peak is None:  # no analysis: fall back to the fixed factor
+            raise memory.GroupTooLarge(int(memory.tree_bytes(carry) / target * memory.PEAK_FACTOR), None, peak_budget)
+        if peak > peak_budget:
+            raise memory.GroupTooLarge(-(-peak // per_device), peak, peak_budget)
     progress.update(done * trainer.env_steps_per_update * size)
     while done < trainer.n_updates:
         n = min(k, trainer.n_updates - done)
@@ -167,6 +191,17 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
                                                           chunk_s=chunk_s))
     metrics = gather(comp.metrics(carry))
     return {k_: np.asarray(v)[:size] for k_, v in metrics.items()}, nan_flag[:size]
+
+
+def _run_groups(comp, name, batch, groups, mesh, ckpt_dir, fingerprint, run_cfg, resume, bar, peak_budget):
+    """Run every memory group of one variant; the first one checks ``peak_budget`` (see _run_group)."""
+    parts = []
+    for gi, (start, stop) in enumerate(groups):
+        meta = {"fingerprint": fingerprint, "variant": name, "group": [start, stop]}
+        parts.append(_run_group(comp, name, batch, np.arange(start, stop), groups[0][1], mesh,
+                                ckpt_dir / f"{name}__g{gi}.npz", meta, run_cfg["chunks"], run_cfg["checkpoint"],
+                                resume, bar, peak_budget if gi == 0 else None))
+    return parts
 
 
 def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_progress: bool = True,
@@ -198,19 +233,25 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         env, params = envs_mjx.make(v.env_name, **v.env_static)
         params = params.replace(**v.env_params)
         trainer = get_algorithm(v.algo).make_trainer(v.static, env)
-        comp = _Compiled(trainer)
+        comp = _Compiled(trainer, mesh)
         batch = build_batch(points, seeds, v.hparams, params)
         one = jax.eval_shape(trainer.init, batch.keys[0], take(batch.hparams, 0), take(batch.env_params, 0))
-        groups = memory.plan_groups(batch.size, memory.tree_bytes(one), mesh.devices.size,
-                                    memory.free_device_bytes(jax.local_devices()[0]), cfg.run["max_batch_per_group"])
+        free = memory.free_device_bytes(jax.local_devices()[0])
+        plan = dict(batch_size=batch.size, n_devices=mesh.devices.size, free_bytes=free,
+                    max_per_group=cfg.run["max_batch_per_group"])
+        groups = memory.plan_groups(bytes_per_element=memory.tree_bytes(one), peak_factor=memory.FIRST_GUESS_FACTOR,
+                                    **plan)
         total = batch.size * trainer.n_updates * trainer.env_steps_per_update
-        parts = []
         with tqdm(total=total, desc=v.name, unit="step", unit_scale=True, disable=not (show_progress and writer)) as bar:
-            for gi, (start, stop) in enumerate(groups):
-                meta = {"fingerprint": fingerprint, "variant": v.name, "group": [start, stop]}
-                parts.append(_run_group(comp, v.name, batch, np.arange(start, stop), groups[0][1], mesh,
-                                        ckpt_dir / f"{v.name}__g{gi}.npz", meta, cfg.run["chunks"],
-                                        cfg.run["checkpoint"], resume, bar))
+            for attempt in range(3):
+                try:
+                    parts = _run_groups(comp, v.name, batch, groups, mesh, ckpt_dir, fingerprint, cfg.run, resume, bar,
+                                        int(free * memory.USABLE_FRACTION) if attempt < 2 else None)
+                    break
+                except memory.GroupTooLarge as err:  # raised before the first chunk: nothing is lost
+                    groups = memory.plan_groups(bytes_per_element=err.bytes_per_element, peak_factor=1.0, **plan)
+                    log.info("%s: replanned memory groups from the compiled program: %s", v.name, err)
+        log.info("%s: memory groups %s", v.name, [stop - start for start, stop in groups])
         metrics = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
         nan_flag = np.concatenate([p[1] for p in parts])
         ep_tables.append(results.episode_table(v.name, v.env_name, batch.seeds, batch.point_index, points, metrics, nan_flag))

@@ -83,6 +83,26 @@ def test_memory_groups_give_identical_results(tmp_path, caplog):
     assert meta["updates_done"] == 10 and len(meta["chunk_s"]) == 3 and all(t > 0 for t in meta["chunk_s"])
 
 
+def test_memory_check_replans_from_the_compiled_program(tmp_path, monkeypatch, caplog):
+    from jaxrl_hrc import memory
+
+    peaks = []
+    real_peak = memory.compiled_peak_bytes
+    monkeypatch.setattr(memory, "compiled_peak_bytes", lambda c: peaks.append(real_peak(c)) or peaks[-1])
+    monkeypatch.setattr(memory, "FIRST_GUESS_FACTOR", 1e-6)  # the first plan: all 5 seeds in one group
+    with caplog.at_level(logging.INFO, logger="jaxrl_hrc.sweep"):
+        run_experiment(parse_config(_cfg(seeds=5)), tmp_path / "a", show_progress=False)
+        assert peaks and peaks[0] > 0 and "memory groups [5]" in caplog.text
+        # now the usable memory is 80 % of that group's compiled peak: the sweep must split the seeds
+        budget = int(peaks[0] * 0.8)
+        monkeypatch.setattr(memory, "free_device_bytes", lambda device=None: int(budget / memory.USABLE_FRACTION) + 1)
+        caplog.clear()
+        run_experiment(parse_config(_cfg(seeds=5)), tmp_path / "b", show_progress=False)
+    assert "replanned memory groups from the compiled program" in caplog.text
+    assert "memory groups [5]" not in caplog.text and peaks[-1] <= budget  # the group that ran fits
+    assert _table(tmp_path / "a" / "metrics.parquet") == _table(tmp_path / "b" / "metrics.parquet")
+
+
 def test_plan_groups():
     assert plan_groups(10, 100, 1, 10**9) == [(0, 10)]
     assert plan_groups(10, 100, 2, 10**9, max_per_group=4) == [(0, 4), (4, 8), (8, 10)]
