@@ -34,17 +34,18 @@ def free_device_bytes(device=None) -> int:
     return int(psutil.virtual_memory().available)
 
 
+_ANALYSIS_FIELDS = ("argument_size_in_bytes", "output_size_in_bytes", "alias_size_in_bytes", "temp_size_in_bytes")
+
+
 def compiled_peak_bytes(compiled) -> int | None:
     """Peak device bytes of a compiled program by XLA's memory analysis (per device), or None
-    where the backend gives none."""
-    try:
-        ma = compiled.memory_analysis()
-    except (AttributeError, NotImplementedError, RuntimeError):
+    where there is none: ``jax.stages.Compiled.memory_analysis`` returns None where the backend
+    has no analysis, and its structure is not promised across versions (then too: None)."""
+    ma = compiled.memory_analysis()
+    if ma is None or not all(hasattr(ma, f) for f in _ANALYSIS_FIELDS):
         return None
-    if ma is None:
-        return None
-    return int(ma.argument_size_in_bytes + ma.output_size_in_bytes - ma.alias_size_in_bytes
-               + ma.temp_size_in_bytes)
+    arg, out, alias, temp = (int(getattr(ma, f)) for f in _ANALYSIS_FIELDS)
+    return arg + out - alias + temp
 
 
 class MemoryError_(RuntimeError):
@@ -67,8 +68,8 @@ def plan_groups(batch_size: int, bytes_per_element: int, n_devices: int, free_by
 
     ``free_bytes`` is per device; each device holds ``group / n_devices`` elements. Groups are
     balanced (only the last may be smaller, and the sweep pads it to the others' shape), so every
-    group runs the same compiled program: 20 seeds with room for 18 become 10 + 10, not 18 + 2, which would
-    compile a second program and run 2 seeds as slowly as 18 on a GPU.
+    group runs the same compiled program: 20 seeds with room for 18 become 10 + 10, not 18 + 2, which
+    compiled a second program (and ran its 2 seeds slowly) on an H200 in session 27.
     """
     need = bytes_per_element * peak_factor
     per_device = int(free_bytes * usable_fraction // max(need, 1))

@@ -165,6 +165,7 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
     if peak_budget is not None:
         peak = memory.compiled_peak_bytes(comp.compiled_chunk(carry, shard_batch(nan_flag, mesh), hp, ep))
         per_device = target // n_dev
+        log.info("%s: compiled chunk peak %s bytes per device for %d elements per device", name, peak, per_device)
         if peak is None:  # no analysis: fall back to the fixed factor
             raise memory.GroupTooLarge(int(memory.tree_bytes(carry) / target * memory.PEAK_FACTOR), None, peak_budget)
         if peak > peak_budget:
@@ -245,6 +246,7 @@ def run_experiment(cfg: ExperimentConfig, out_dir, resume: bool = False, show_pr
         with tqdm(total=total, desc=v.name, unit="step", unit_scale=True, disable=not (show_progress and writer)) as bar:
             for attempt in range(3):
                 try:
+                    # two replans at most; the third plan runs unchecked (each replan only shrinks groups)
                     parts = _run_groups(comp, v.name, batch, groups, mesh, ckpt_dir, fingerprint, cfg.run, resume, bar,
                                         int(free * memory.USABLE_FRACTION) if attempt < 2 else None)
                     break

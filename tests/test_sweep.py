@@ -4,6 +4,7 @@ import json
 import logging
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -86,20 +87,26 @@ def test_memory_groups_give_identical_results(tmp_path, caplog):
 def test_memory_check_replans_from_the_compiled_program(tmp_path, monkeypatch, caplog):
     from jaxrl_hrc import memory
 
-    peaks = []
-    real_peak = memory.compiled_peak_bytes
-    monkeypatch.setattr(memory, "compiled_peak_bytes", lambda c: peaks.append(real_peak(c)) or peaks[-1])
+    def peaks():  # what the memory check read, from the sweep's log
+        return [int(m) for m in re.findall(r"compiled chunk peak (\d+) bytes", caplog.text)]
+
+    class NoAnalysis:
+        def memory_analysis(self):
+            return None
+
+    assert memory.compiled_peak_bytes(NoAnalysis()) is None
     monkeypatch.setattr(memory, "FIRST_GUESS_FACTOR", 1e-6)  # the first plan: all 5 seeds in one group
     with caplog.at_level(logging.INFO, logger="jaxrl_hrc.sweep"):
         run_experiment(parse_config(_cfg(seeds=5)), tmp_path / "a", show_progress=False)
-        assert peaks and peaks[0] > 0 and "memory groups [5]" in caplog.text
+        first = peaks()
+        assert len(first) == 1 and first[0] > 0 and "memory groups [5]" in caplog.text
         # now the usable memory is 80 % of that group's compiled peak: the sweep must split the seeds
-        budget = int(peaks[0] * 0.8)
+        budget = int(first[0] * 0.8)
         monkeypatch.setattr(memory, "free_device_bytes", lambda device=None: int(budget / memory.USABLE_FRACTION) + 1)
         caplog.clear()
         run_experiment(parse_config(_cfg(seeds=5)), tmp_path / "b", show_progress=False)
     assert "replanned memory groups from the compiled program" in caplog.text
-    assert "memory groups [5]" not in caplog.text and peaks[-1] <= budget  # the group that ran fits
+    assert "memory groups [5]" not in caplog.text and peaks()[-1] <= budget  # the group that ran fits
     assert _table(tmp_path / "a" / "metrics.parquet") == _table(tmp_path / "b" / "metrics.parquet")
 
 

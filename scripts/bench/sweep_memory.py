@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import re
 import sys
 import tempfile
 import time
@@ -52,9 +53,6 @@ def main(argv=None) -> int:
         cfg = select_variants(cfg, args.variant)
     device = jax.local_devices()[0]
     free = memory.free_device_bytes(device)
-    peaks = []
-    real_peak = memory.compiled_peak_bytes
-    memory.compiled_peak_bytes = lambda c: peaks.append(real_peak(c)) or peaks[-1]  # record what the check reads
     lines = _Lines()
     logging.getLogger("jaxrl_hrc.sweep").addHandler(lines)
     logging.getLogger("jaxrl_hrc.sweep").setLevel(logging.INFO)
@@ -63,6 +61,7 @@ def main(argv=None) -> int:
         summary = run_experiment(cfg, Path(tmp) / "run")  # progress on stderr: per-chunk times
     wall = time.perf_counter() - t0
     stats = device.memory_stats() or {}
+    peaks = [int(m) for line in lines.lines for m in re.findall(r"compiled chunk peak (\d+) bytes", line)]
     record = {"config": args.config, "overrides": args.set, "device": device_name(), "free_bytes_before": free,
               "usable_fraction": memory.USABLE_FRACTION, "first_guess_factor": memory.FIRST_GUESS_FACTOR,
               "compiled_peak_bytes_checked": peaks, "sweep_log": lines.lines,
