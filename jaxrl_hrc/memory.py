@@ -61,6 +61,20 @@ class GroupTooLarge(RuntimeError):
         self.bytes_per_element = bytes_per_element
 
 
+def check_group_peak(peak: int | None, carry_bytes_per_element: float, elements_per_device: int,
+                     budget: int) -> None:
+    """Raise ``GroupTooLarge`` unless a planned group's compiled peak fits ``budget`` (bytes per device).
+
+    ``peak`` is ``compiled_peak_bytes`` of the group's program (None: the backend has no
+    analysis, so the group is replanned from the carry times ``PEAK_FACTOR``). The error's
+    ``bytes_per_element`` is what the next ``plan_groups`` call takes, with ``peak_factor=1``.
+    """
+    if peak is None:
+        raise GroupTooLarge(int(carry_bytes_per_element * PEAK_FACTOR), None, budget)
+    if peak > budget:
+        raise GroupTooLarge(-(-peak // elements_per_device), peak, budget)
+
+
 def plan_groups(batch_size: int, bytes_per_element: int, n_devices: int, free_bytes: int,
                 max_per_group: int = 0, usable_fraction: float = USABLE_FRACTION,
                 peak_factor: float = PEAK_FACTOR) -> list[tuple[int, int]]:

@@ -166,10 +166,7 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
         peak = memory.compiled_peak_bytes(comp.compiled_chunk(carry, shard_batch(nan_flag, mesh), hp, ep))
         per_device = target // n_dev
         log.info("%s: compiled chunk peak %s bytes per device for %d elements per device", name, peak, per_device)
-        if peak is None:  # no analysis: fall back to the fixed factor
-            raise memory.GroupTooLarge(int(memory.tree_bytes(carry) / target * memory.PEAK_FACTOR), None, peak_budget)
-        if peak > peak_budget:
-            raise memory.GroupTooLarge(-(-peak // per_device), peak, peak_budget)
+        memory.check_group_peak(peak, memory.tree_bytes(carry) / target, per_device, peak_budget)
     progress.update(done * trainer.env_steps_per_update * size)
     while done < trainer.n_updates:
         n = min(k, trainer.n_updates - done)

@@ -123,6 +123,21 @@ def test_plan_groups():
         plan_groups(4, 2**30, 1, 2**20)
 
 
+def test_check_group_peak_gives_the_replan_bytes():
+    from jaxrl_hrc import memory
+
+    memory.check_group_peak(1000, 10.0, 4, budget=1000)  # fits exactly: no error
+    with pytest.raises(memory.GroupTooLarge, match="needs 1001 bytes per device, 1000 usable") as err:
+        memory.check_group_peak(1001, 10.0, 4, budget=1000)
+    assert err.value.bytes_per_element == 251  # ceil(1001 / 4): the peak spread over the group
+    with pytest.raises(memory.GroupTooLarge) as err:  # no analysis: the carry times PEAK_FACTOR
+        memory.check_group_peak(None, 10.0, 4, budget=10**9)
+    assert err.value.bytes_per_element == int(10.0 * memory.PEAK_FACTOR)
+    # the replanned groups fit the budget by the peak they were planned from
+    groups = plan_groups(20, 251, 1, 1000 / memory.USABLE_FRACTION, peak_factor=1.0)
+    assert max(b - a for a, b in groups) * 251 <= 1000
+
+
 def test_nan_elements_are_flagged_not_fatal(tmp_path):
     # 290-step updates: episodes (150 steps) do not end on update boundaries
     cfg = parse_config(_cfg(total=2900, per=290, axes={"env.gravity": [0.0025, 0.003]}))

@@ -50,8 +50,6 @@ class _Lines(logging.Handler):
 
 def deviceless_plan(cfg, target_config: str, free_fraction: float) -> dict:
     """The sweep's memory plan for every variant of ``cfg`` on the described GPU, compiled here."""
-    import math
-
     import jax.numpy as jnp
     import numpy as np
     from jax.sharding import NamedSharding, PartitionSpec
@@ -87,8 +85,11 @@ def deviceless_plan(cfg, target_config: str, free_fraction: float) -> dict:
         compiled = comp._chunk.lower(carry, jax.ShapeDtypeStruct((size,), jnp.bool_, sharding=on), hp, ep, np.int32(1)).compile()
         compile_s = time.perf_counter() - t0
         peak = memory.compiled_peak_bytes(compiled)
-        final = groups if peak is not None and peak <= budget else memory.plan_groups(
-            bytes_per_element=math.ceil((peak or per_element * memory.PEAK_FACTOR * size) / size), peak_factor=1.0, **plan)
+        final = groups
+        try:  # the sweep's own check and replan (jaxrl_hrc.sweep: one replan shown here)
+            memory.check_group_peak(peak, per_element, size, budget)
+        except memory.GroupTooLarge as err:
+            final = memory.plan_groups(bytes_per_element=err.bytes_per_element, peak_factor=1.0, **plan)
         out.append({"variant": v.name, "env": v.env_name, "batch": batch.size, "carry_bytes_per_element": per_element,
                     "first_plan_groups": [b - a for a, b in groups], "compiled_group_size": size,
                     "compiled_peak_bytes": peak, "peak_per_carry": round(peak / (per_element * size), 4) if peak else None,
