@@ -37,8 +37,15 @@ Rows (FE_x, FE_y, E_1 … E_n) form the linear system for z = (Ẍ_G, Ÿ_G, θ̈
 solved with ``jnp.linalg.solve`` (vmapped by the caller). Since B + Bᵀ = l·11ᵀ and
 1ᵀC = 0, −D = CᵀC, so the θ block is J·I + m (CᵀC ∘ cos(θ_i − θ_j)): the symmetric
 positive-definite mass matrix of the Lagrangian — the system is always solvable and
-Gaussian elimination needs no pivoting (``solver="gauss"``, unrolled: the env default, 3.3x
-faster than LU at batch 65,536 on an H100, see docs/benchmarks.md).
+Gaussian elimination needs no pivoting.
+
+Solvers (one physics; they differ in float rounding only): ``"lu"`` (``jnp.linalg.solve``),
+``"gauss"`` (unrolled elimination on the assembled arrays: 3.3x faster than LU at batch 65,536
+on an H100, docs/benchmarks.md) and ``"unrolled"`` (every component a separate scalar, all 8
+substeps of a control step traced as one elementwise graph: XLA:GPU then fuses a Swimmer6
+control step into 8 kernels instead of gauss's 111 at batch 20, but XLA:CPU compiles it 6x
+slower and runs it 2-7x slower). The env default ``"auto"`` picks gauss on a CPU and unrolled
+elsewhere when the program is compiled (``jax.lax.platform_dependent``).
 
 Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
@@ -53,6 +60,8 @@ velocity"), or x itself with ``obs="full"``. Actions: n−1 joint torques clippe
 """
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -61,6 +70,9 @@ from flax import struct
 from envs_mjx import spaces
 from envs_mjx.core import Environment
 from envs_mjx.wrappers import DiscreteTorques
+
+
+SOLVERS = ("auto", "lu", "gauss", "unrolled")
 
 
 @struct.dataclass
@@ -108,12 +120,92 @@ def _gauss_solve(a, b):
     return jnp.stack(z)
 
 
+def _dynamics_unrolled(x, u, params):
+    """ẋ of ``dynamics`` written as scalar arithmetic per component (``solver="unrolled"``).
+
+    The same equations, assembled and solved without arrays: the two (FE) rows have no θ̈
+    terms, so Ẍ_G = Σ_k F_kx / (n m) and Ÿ_G = Σ_k F_ky / (n m) come first (Schur
+    elimination), the E rows then give the symmetric positive-definite n x n system
+    A_θ θ̈ = rhs_θ − a_G·G̈, solved by unrolled Gaussian elimination (no pivoting: see the
+    module docstring), using A_θ = A_θᵀ to form half of it. Under ``vmap`` every value is one
+    [batch] vector and every operation elementwise: no reductions, concatenations or gathers,
+    which are what split the array form into about ten GPU kernels per substep (the ``solver``
+    entry of docs/benchmarks.md). Static matrices (B, C, D) enter as Python constants and
+    their zero entries are skipped.
+    """
+    n = (x.shape[-1] - 2) // 2
+    u = [jnp.asarray(u, x.dtype)[j] for j in range(n - 1)]
+    th, om = [x[2 + 2 * i] for i in range(n)], [x[3 + 2 * i] for i in range(n)]
+    gx, gy, thdd = _accelerations(x[0], x[1], th, om, u, params)
+    return jnp.stack([gx, gy] + [v for i in range(n) for v in (om[i], thdd[i])], axis=-1)
+
+
+def _accelerations(vgx, vgy, th, om, u, params):
+    """(Ẍ_G, Ÿ_G, [θ̈_i]) from per-component values (``_dynamics_unrolled``'s arithmetic)."""
+    n = len(th)
+    dtype = vgx.dtype
+    m, l, k = (jnp.asarray(v, dtype) for v in (params.mass, params.length, params.viscosity))
+    bu, cu = _unit_matrices(n)
+    du, beta = bu @ cu, bu.sum(axis=1)
+    c, s = [jnp.cos(t) for t in th], [jnp.sin(t) for t in th]
+
+    def lin(coefs, terms):  # Σ_j coefs[j] terms[j] over the nonzero static coefficients
+        out = None
+        for a, t in zip(coefs, terms):
+            if a != 0.0:
+                out = a * t if out is None else out + a * t
+        return jnp.zeros((), dtype) if out is None else out
+
+    # midpoint velocities v_i = Ġ + l Σ_j C_ij θ̇_j n_j with n_j = (−s_j, c_j), then the drag
+    # F_i = −k l (v_i·n_i) n_i
+    ws, wc = [s[j] * om[j] for j in range(n)], [c[j] * om[j] for j in range(n)]
+    fx, fy = [], []
+    for i in range(n):
+        vx = vgx - l * lin(cu[i], ws)
+        vy = vgy + l * lin(cu[i], wc)
+        kvn = k * l * (c[i] * vy - s[i] * vx)  # k l (v_i·n_i)
+        fx.append(kvn * s[i])
+        fy.append(-kvn * c[i])
+    gx, gy = sum(fx[1:], fx[0]) / (n * m), sum(fy[1:], fy[0]) / (n * m)  # (FE)
+    inertia = m * l * l / 12.0
+    om2 = [w * w for w in om]
+    a = [[None] * n for _ in range(n)]
+    rhs = []
+    for i in range(n):
+        for j in range(i, n):  # A_θ,ij = J [i=j] − m l² D_ij cos(θ_i − θ_j); symmetric
+            cos_d = c[i] * c[j] + s[i] * s[j]
+            a[i][j] = a[j][i] = (inertia if i == j else 0.0) - (m * l * l * du[i, j]) * cos_d
+        tau = (u[i - 1] if i > 0 else 0.0) - (u[i] if i < n - 1 else 0.0)
+        nf = [c[i] * fy[q] - s[i] * fx[q] for q in range(n)]  # n_i·F_q
+        sin_om2 = [(c[i] * s[j] - s[i] * c[j]) * om2[j] for j in range(n)]  # sin(θ_j − θ_i) θ̇_j²
+        r = -k * om[i] * l**3 / 12.0 + tau - l * lin(bu[i], nf) - m * l * l * lin(du[i], sin_om2)
+        # move the G̈ column to the right: a_G,i = m β_i l (s_i, −c_i)
+        rhs.append(r - (m * beta[i] * l) * (s[i] * gx - c[i] * gy))
+    for q in range(n):  # forward elimination
+        inv = 1.0 / a[q][q]
+        for i in range(q + 1, n):
+            f = a[i][q] * inv
+            for j in range(q + 1, n):
+                a[i][j] = a[i][j] - f * a[q][j]
+            rhs[i] = rhs[i] - f * rhs[q]
+    thdd = [None] * n
+    for i in reversed(range(n)):
+        acc = rhs[i]
+        for j in range(i + 1, n):
+            acc = acc - a[i][j] * thdd[j]
+        thdd[i] = acc / a[i][i]
+    return gx, gy, thdd
+
+
 def dynamics(x, u, params, solver: str = "lu"):
     """Time derivative ẋ of the internal state ``x`` [2n+2] under joint torques ``u`` [n-1].
 
     ``ẋ = (Ẍ_G, Ÿ_G, θ̇_1, θ̈_1, …, θ̇_n, θ̈_n)``; n = (len(x) - 2) / 2 is static. Units: SI
-    with the params' m, l, k. ``solver``: "lu" (``jnp.linalg.solve``) or "gauss".
+    with the params' m, l, k. ``solver``: "lu" (``jnp.linalg.solve``), "gauss" (unrolled
+    elimination of the assembled arrays) or "unrolled" (``_dynamics_unrolled``: no arrays).
     """
+    if solver == "unrolled":
+        return _dynamics_unrolled(x, u, params)
     n = (x.shape[-1] - 2) // 2
     dtype = x.dtype
     u = jnp.asarray(u, dtype)
@@ -153,20 +245,25 @@ def dynamics(x, u, params, solver: str = "lu"):
     elif solver == "gauss":
         z = _gauss_solve(a, rhs)
     else:
-        raise ValueError(f"solver must be 'lu' or 'gauss', got {solver!r}")
+        raise ValueError(f"solver must be 'lu', 'gauss' or 'unrolled', got {solver!r}")
     return jnp.concatenate([z[:2], jnp.stack([om, z[2:]], axis=-1).reshape(-1)])
+
+
+def _wrap_angle(theta):
+    """θ wrapped to [−π, π) (after each control step; the dynamics are 2π-periodic)."""
+    return jnp.mod(theta + jnp.pi, 2 * jnp.pi) - jnp.pi
 
 
 class Swimmer(Environment):
     """Coulom's swimmer with ``n_links`` segments (static), continuous joint torques."""
 
-    def __init__(self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "gauss"):
+    def __init__(self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "auto"):
         if int(n_links) != n_links or n_links < 2:
             raise ValueError(f"n_links must be an integer >= 2, got {n_links!r}")
         if obs not in ("angles", "full"):
             raise ValueError(f"obs must be 'angles' or 'full', got {obs!r}")
-        if solver not in ("lu", "gauss"):
-            raise ValueError(f"solver must be 'lu' or 'gauss', got {solver!r}")
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         if int(n_substeps) < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
         self.n_links, self.obs, self.n_substeps, self.solver = int(n_links), obs, int(n_substeps), solver
@@ -187,20 +284,48 @@ class Swimmer(Environment):
         dtype = state.x.dtype
         u = jnp.clip(jnp.asarray(action, dtype), -params.max_torque, params.max_torque)
         h = jnp.asarray(params.dt, dtype) / self.n_substeps
+        args = (state.pos, state.x, u, params, h)
+        if self.solver == "auto":  # chosen when the program is compiled, for its platform
+            pos, x, reward = jax.lax.platform_dependent(
+                *args, cpu=functools.partial(self._substeps_arrays, solver="gauss"), default=self._substeps_unrolled)
+        elif self.solver == "unrolled":
+            pos, x, reward = self._substeps_unrolled(*args)
+        else:
+            pos, x, reward = self._substeps_arrays(*args, solver=self.solver)
+        state = state.replace(pos=pos, x=x)
+        return self._obs(state), state, reward, jnp.zeros((), bool), {}
+
+    def _substeps_arrays(self, pos, x, u, params, h, solver):
+        """``step_env``'s ``n_substeps`` explicit Euler steps on the state arrays ("lu", "gauss").
+
+        Returns (pos, x with wrapped angles, Δx of G)."""
 
         def substep(_, carry):
             pos, x, dx = carry
             # explicit Euler on (pos, x): both advance with the derivative at the old x.
             # Δx is summed separately so that the reward keeps float32 precision far
             # from the origin (pos[0] - old pos[0] would cancel digits).
-            return pos + h * x[:2], x + h * dynamics(x, u, params, self.solver), dx + h * x[0]
+            return pos + h * x[:2], x + h * dynamics(x, u, params, solver), dx + h * x[0]
 
-        init = (state.pos, state.x, jnp.zeros((), dtype))
-        pos, x, reward = jax.lax.fori_loop(0, self.n_substeps, substep, init, unroll=True)
-        th = jnp.mod(x[2::2] + jnp.pi, 2 * jnp.pi) - jnp.pi
-        x = x.at[2::2].set(th)
-        state = state.replace(pos=pos, x=x)
-        return self._obs(state), state, reward, jnp.zeros((), bool), {}
+        init = (pos, x, jnp.zeros((), x.dtype))
+        pos, x, dx = jax.lax.fori_loop(0, self.n_substeps, substep, init, unroll=True)
+        return pos, x.at[2::2].set(_wrap_angle(x[2::2])), dx
+
+    def _substeps_unrolled(self, pos, x, u, params, h):
+        """``step_env``'s Euler substeps on per-component values: the state is stacked into
+        an array only once per control step, so no substep boundary splits the GPU kernels."""
+        n = self.n_links
+        u = [u[j] for j in range(n - 1)]
+        vg = [x[0], x[1]]
+        th, om = [x[2 + 2 * i] for i in range(n)], [x[3 + 2 * i] for i in range(n)]
+        px, py, dx = pos[0], pos[1], jnp.zeros((), x.dtype)
+        for _ in range(self.n_substeps):
+            gx, gy, thdd = _accelerations(vg[0], vg[1], th, om, u, params)
+            px, py, dx = px + h * vg[0], py + h * vg[1], dx + h * vg[0]
+            vg = [vg[0] + h * gx, vg[1] + h * gy]
+            th, om = [t + h * w for t, w in zip(th, om)], [w + h * a for w, a in zip(om, thdd)]
+        x = jnp.stack(vg + [v for i in range(n) for v in (_wrap_angle(th[i]), om[i])], axis=-1)
+        return jnp.stack([px, py], axis=-1), x, dx
 
     def _obs(self, state):
         return state.x if self.obs == "full" else state.x[2:]
@@ -221,7 +346,7 @@ class Swimmer(Environment):
 
 
 def make_swimmer(n_links: int = 3, obs: str = "angles", actions: str = "continuous",
-                 n_substeps: int = 8, solver: str = "gauss", levels=(-3.0, 0.0, 3.0)):
+                 n_substeps: int = 8, solver: str = "auto", levels=(-3.0, 0.0, 3.0)):
     """Registry constructor: ``actions="discrete"`` wraps in ``DiscreteTorques(levels)``."""
     env = Swimmer(n_links, obs=obs, n_substeps=n_substeps, solver=solver)
     if actions == "continuous":

@@ -94,6 +94,7 @@ def kinetic_energy(x, m=1.0, l=1.0):
 dyn = jax.jit(dynamics, static_argnames="solver")
 dyn_batch = jax.jit(jax.vmap(dynamics, (0, 0, None)))
 dyn_batch_gauss = jax.jit(jax.vmap(lambda x, u, p: dynamics(x, u, p, "gauss"), (0, 0, None)))
+dyn_batch_unrolled = jax.jit(jax.vmap(lambda x, u, p: dynamics(x, u, p, "unrolled"), (0, 0, None)))
 
 
 @pytest.mark.parametrize("n", [2, 3, 6])
@@ -106,6 +107,8 @@ def test_matches_numpy_newton_euler(n):
     np.testing.assert_allclose(got, ref, rtol=2e-3, atol=2e-3 * np.abs(ref).max())
     gauss = np.asarray(dyn_batch_gauss(jnp.asarray(x, jnp.float32), jnp.asarray(u, jnp.float32), P))
     np.testing.assert_allclose(gauss, got, rtol=1e-3, atol=1e-3 * np.abs(ref).max())
+    unrolled = np.asarray(dyn_batch_unrolled(jnp.asarray(x, jnp.float32), jnp.asarray(u, jnp.float32), P))
+    np.testing.assert_allclose(unrolled, ref, rtol=2e-3, atol=2e-3 * np.abs(ref).max())
     # other physical constants (traced params) also agree
     q = SwimmerParams(mass=2.0, length=0.7, viscosity=3.0)
     ref_q = np.stack([np_dynamics(xi, ui, 2.0, 0.7, 3.0)[0] for xi, ui in zip(x[:4], u[:4])])
@@ -118,6 +121,7 @@ def test_at_rest_nothing_moves():
         x = jnp.zeros((2, 2 * n + 2)).at[:, 2::2].set(jnp.linspace(-1, 1, n))
         assert np.all(np.asarray(dyn_batch(x, jnp.zeros((2, n - 1)), P)) == 0)
         assert np.all(np.asarray(dyn_batch_gauss(x, jnp.zeros((2, n - 1)), P)) == 0)
+        assert np.all(np.asarray(dyn_batch_unrolled(x, jnp.zeros((2, n - 1)), P)) == 0)
 
 
 def test_straight_swimmer_along_axis_feels_no_drag():
@@ -266,6 +270,37 @@ def test_env_step_jit_vs_nojit_and_vmap():
         o, s, r, *_ = step(keys[i], s_i, act, p_i)
         np.testing.assert_allclose(out_b[0][i], o, rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(out_b[2][i], r, rtol=1e-4, atol=1e-8)
+
+
+def test_solvers_step_alike_and_auto_is_gauss_on_cpu():
+    # the unrolled control step (all substeps as one scalar graph, the GPU default) follows the
+    # array form; with other params too (traced m, l, k, dt) and torques beyond the clip
+    rng = np.random.default_rng(5)
+    n, batch = 3, 16  # 6 links: the same code, 4x the CPU compile time
+    x0 = jnp.asarray(random_states(rng, n, batch, vel=1.0), jnp.float32)
+    states = jax.vmap(lambda x: swimmer.SwimmerState(jnp.zeros(2), x, jnp.zeros((), jnp.int32)))(x0)
+    us = jnp.asarray(rng.uniform(-6, 6, (10, batch, n - 1)), jnp.float32)
+    q = SwimmerParams(mass=1.5, length=0.8, viscosity=7.0, dt=0.03)
+    runs = {}
+    for solver in ("gauss", "unrolled", "auto"):
+        env = Swimmer(n, obs="full", solver=solver)
+
+        def roll(s, u, env=env):
+            _, s, r, *_ = jax.vmap(env.step_env, (None, 0, 0, None))(None, s, u, q)
+            return s, (s.x, s.pos, r)
+
+        runs[solver] = [np.asarray(v) for v in jax.jit(lambda s: jax.lax.scan(roll, s, us)[1])(states)]
+    for a, b in zip(runs["unrolled"], runs["gauss"]):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.abs(b).max())
+    assert np.all(np.abs(runs["unrolled"][0][..., 2::2]) <= np.pi)  # angles wrapped
+    assert not np.array_equal(runs["unrolled"][0], runs["gauss"][0])  # a different float graph
+    # "auto" compiles the gauss form on a CPU: one step is bit-equal to it
+    one = {s: jax.jit(jax.vmap(Swimmer(n, obs="full", solver=s).step_env, (None, 0, 0, None)))(None, states, us[0], q)[1].x
+           for s in ("gauss", "auto")}
+    np.testing.assert_array_equal(one["auto"], one["gauss"])
+    assert Swimmer(n).solver == "auto" and envs_mjx.make("Swimmer6")[0].solver == "auto"
+    with pytest.raises(ValueError, match="solver must be one of"):
+        Swimmer(n, solver="cholesky")
 
 
 def test_step_semantics_and_spaces():
