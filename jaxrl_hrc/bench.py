@@ -10,6 +10,7 @@ import re
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from jaxrl_hrc.run_info import versions
@@ -86,6 +87,16 @@ def deviceless_mesh(target_config: str, axis_name: str = "batch"):
             f"jax-cuda12-plugin=={jax.__version__} jax-cuda12-pjrt=={jax.__version__}, then run with "
             f"PYTHONPATH=...:DIR JAX_PLATFORMS=cpu JAX_SKIP_CUDA_CONSTRAINTS_CHECK=1 ({e})") from e
     return topologies.make_mesh(topology, (1,), (axis_name,))
+
+
+def deviceless_key(target_config: str):
+    """A PRNG-key argument placed on the GPU that ``target_config`` describes, none attached, so
+    that ``program.lower(key).compile()`` of a ``run(key)`` benchmark program runs XLA:GPU's
+    whole pipeline (fusion included) here (``deviceless_mesh``)."""
+    from jax.sharding import NamedSharding, PartitionSpec
+
+    mesh = deviceless_mesh(target_config, "d")
+    return jax.ShapeDtypeStruct((2,), jnp.uint32, sharding=NamedSharding(mesh, PartitionSpec()))
 
 
 def target_memory_bytes(target_config: str) -> int:

@@ -24,7 +24,7 @@ import jax
 import jax.numpy as jnp
 
 import envs_mjx
-from jaxrl_hrc.bench import device_kind, deviceless_mesh, sweep_batches, while_body_ops, write_json
+from jaxrl_hrc.bench import device_kind, deviceless_key, sweep_batches, while_body_ops, write_json
 
 
 def random_rollout_program(env, params, batch, steps, n_actions=3):
@@ -62,15 +62,6 @@ def gymnax_program(batch, steps):
 
     env, params = gymnax.make("MountainCar-v0")  # gymnax's step auto-resets
     return random_rollout_program(env, params, batch, steps)
-
-
-def deviceless_key(target_config: str):
-    """A PRNG-key argument placed on a GPU that ``target_config`` describes, none attached, so that
-    ``program.lower(key).compile()`` runs XLA:GPU's whole pipeline (fusion included) here."""
-    from jax.sharding import NamedSharding, PartitionSpec
-
-    mesh = deviceless_mesh(target_config, "d")
-    return jax.ShapeDtypeStruct((2,), jnp.uint32, sharding=NamedSharding(mesh, PartitionSpec()))
 
 
 def record_loop_bodies(doc, out, batch, makers, key):

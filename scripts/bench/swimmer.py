@@ -12,6 +12,11 @@ inline MJCF below (planar root, 5 motorised hinges, inertia-box fluid drag, no c
 
     PYTHONPATH=. python3 scripts/bench/swimmer.py --out bench_swimmer.json [--mjx]
 On CPU the defaults shrink (batches ≤ 1024, 100 steps) so it runs in minutes.
+
+``--deviceless TARGET`` times nothing: it compiles each links x solver x batch program (100
+steps) with XLA:GPU for the GPU that TARGET describes, on a machine without one, and records
+the compile time and the scan body's ops (its kernels per control step); see
+``scripts/bench/mountain_car.py`` for the CUDA plugin it needs.
 """
 from __future__ import annotations
 
@@ -19,12 +24,13 @@ import argparse
 import json
 import os
 import platform
+import time
 
 import jax
 import jax.numpy as jnp
 
 from envs_mjx.swimmer import Swimmer
-from jaxrl_hrc.bench import sweep_batches, write_json
+from jaxrl_hrc.bench import deviceless_key, sweep_batches, while_body_ops, write_json
 
 COULOM_CPP = {"3": 4e5, "6": 1.7e5}  # control steps/s, one CPU core (issue 5 item 6)
 
@@ -105,6 +111,26 @@ def mjx_program(batch, steps, substeps=10):
     return jax.jit(run)
 
 
+def deviceless_loop_bodies(target_config, links, solvers, batches):
+    """Kernels per control step (the widest scan body's ops) and compile seconds of each
+    program, compiled for the GPU ``target_config`` describes (``--deviceless``)."""
+    key = deviceless_key(target_config)
+    doc = {"benchmark": "swimmer_env_deviceless_compile", "device": key.sharding.mesh.devices.flat[0].device_kind,
+           "target_config": target_config, "jax": jax.__version__, "dtype": str(jnp.zeros(()).dtype),
+           "host": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(), "steps": 100, "results": []}
+    for n in (int(v) for v in links.split(",")):
+        for solver in solvers.split(","):
+            for batch in batches:
+                t0 = time.perf_counter()
+                text = coulom_program(n, solver, batch, 100).lower(key).compile().as_text()
+                compile_s = time.perf_counter() - t0
+                widest = max(while_body_ops(text), key=lambda w: w["n_ops"])
+                doc["results"].append({"n_links": n, "solver": solver, "batch": batch, "compile_s": round(compile_s, 1),
+                                       "kernels_per_step": widest["n_ops"], "loop_body_ops": widest["ops"]})
+                print(json.dumps(doc["results"][-1]), flush=True)
+    return doc
+
+
 def main():
     on_cpu = jax.default_backend() == "cpu"
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -118,8 +144,13 @@ def main():
     ap.add_argument("--mjx", action="store_true", help="also time the MJX 6-link capsule swimmer")
     ap.add_argument("--mjx-batches", default=None, help="default: --batches")
     ap.add_argument("--mjx-steps", type=int, default=20 if on_cpu else 100)
+    ap.add_argument("--deviceless", metavar="TARGET_CONFIG", default=None,
+                    help="time nothing; compile for the GPU this XLA target config describes, without one")
     args = ap.parse_args()
     batches = [int(b) for b in args.batches.split(",")]
+    if args.deviceless:
+        write_json(args.out, deviceless_loop_bodies(args.deviceless, args.links, args.solvers, batches))
+        return
     dev = jax.devices()[0]
     doc = {
         "benchmark": "swimmer_env",
