@@ -8,6 +8,11 @@ CPU's jax.random loops, one kernel on a GPU, left out). One loop iteration per e
 the evaluation's ``eval_max_steps`` means the step itself runs no loop.
 
   PYTHONPATH=. python3 scripts/bench/config_loop_iterations.py configs/idrrl_swimmer6.yaml
+
+``--deviceless TARGET`` compiles the update with XLA:GPU for the GPU that TARGET describes,
+on a machine without one (``jaxrl_hrc.bench.deviceless_mesh``; the CUDA plugin it needs is in
+``scripts/bench/mountain_car.py``), and also prints the widest loop body's kernels: on a card,
+what one env step of the learner launches.
 """
 from __future__ import annotations
 
@@ -18,20 +23,28 @@ import jax.numpy as jnp
 
 import envs_mjx
 from jaxrl_hrc.algorithms import get_algorithm
-from jaxrl_hrc.bench import CPU_ONLY_LOOPS, loop_iterations
+from jaxrl_hrc.bench import CPU_ONLY_LOOPS, deviceless_mesh, loop_iterations, while_body_ops
 from jaxrl_hrc.config import load_config
 
 
-def variant_loops(variant, steps: int) -> dict:
-    """``loop_iterations`` of one update of ``variant`` at ``steps`` env steps per update."""
+def variant_loops(variant, steps: int, target_config: str | None = None) -> dict:
+    """``loop_iterations`` of one update of ``variant`` at ``steps`` env steps per update, and
+    the widest loop body's ops (``"widest_body"``), compiled for ``target_config``'s GPU if given."""
     env, params = envs_mjx.make(variant.env_name, **variant.env_static)
     params = params.replace(**variant.env_params)
     static = dict(variant.static, total_steps=steps, steps_per_update=steps)
     trainer = get_algorithm(variant.algo).make_trainer(static, env)
     hp = {k: jnp.asarray(v) for k, v in variant.hparams.items()}
     carry = jax.eval_shape(lambda k: trainer.init(k, hp, params), jax.random.PRNGKey(0))
+    if target_config:
+        from jax.sharding import NamedSharding, PartitionSpec
+
+        on = NamedSharding(deviceless_mesh(target_config, "d"), PartitionSpec())
+        carry = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=on), carry)
     text = jax.jit(lambda c: trainer.update(c, hp, params)).lower(carry).compile().as_text()
-    return loop_iterations(text, skip_op_names=CPU_ONLY_LOOPS)
+    out = loop_iterations(text, skip_op_names=CPU_ONLY_LOOPS)
+    out["widest_body"] = max(while_body_ops(text), key=lambda w: w["n_ops"], default=None)
+    return out
 
 
 def main(argv=None) -> int:
@@ -39,14 +52,17 @@ def main(argv=None) -> int:
     ap.add_argument("config")
     ap.add_argument("--steps", type=int, default=100, help="env steps per compiled update")
     ap.add_argument("--variants", nargs="*", help="only these variants (default: all)")
+    ap.add_argument("--deviceless", metavar="TARGET_CONFIG", default=None,
+                    help="compile for the GPU this XLA target config describes, without one")
     args = ap.parse_args(argv)
     cfg = load_config(args.config)
     for v in cfg.variants:
         if args.variants and v.name not in args.variants:
             continue
-        out = variant_loops(v, args.steps)
+        out = variant_loops(v, args.steps, args.deviceless)
         print(f"{v.name}: {out['total']} loop iterations per update of {args.steps} steps; "
-              + "; ".join(f"{n} = {nesting}" for nesting, n in out["loops"]), flush=True)
+              + "; ".join(f"{n} = {nesting}" for nesting, n in out["loops"])
+              + f"; widest loop body: {out['widest_body']}", flush=True)
     return 0
 
 
