@@ -78,7 +78,7 @@ def test_gpu_target_description_and_the_missing_plugin_error():
     """The committed H100 target describes the card's memory. Without JAX's CUDA plugin (as on CI)
     asking for a deviceless GPU mesh fails with the install command, not a bare NotImplementedError;
     with it (installed apart), the mesh is the described card."""
-    from jaxrl_hrc.bench import deviceless_mesh, target_memory_bytes
+    from jaxrl_hrc.bench import deviceless_key, deviceless_mesh, target_memory_bytes
 
     target = str(ROOT / "scripts/bench/gpu_targets/h100_sxm.txtpb")
     assert target_memory_bytes(target) == 84929347584  # 79.1 GiB, the H100 80GB HBM3's reported total
@@ -88,3 +88,5 @@ def test_gpu_target_description_and_the_missing_plugin_error():
         assert "jax-cuda12-plugin" in str(e) and "JAX_SKIP_CUDA_CONSTRAINTS_CHECK" in str(e)
     else:  # the plugin is installed on this CPU machine: the mesh must then be the described card
         assert mesh.devices.flat[0].device_kind == "NVIDIA H100 80GB HBM3"
+        key = deviceless_key(target)  # a benchmark's run(key) argument, placed on that card
+        assert key.shape == (2,) and key.sharding.mesh.devices.flat[0].device_kind == "NVIDIA H100 80GB HBM3"

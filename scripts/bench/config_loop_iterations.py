@@ -17,6 +17,7 @@ what one env step of the learner launches.
 from __future__ import annotations
 
 import argparse
+import time
 
 import jax
 import jax.numpy as jnp
@@ -29,7 +30,8 @@ from jaxrl_hrc.config import load_config
 
 def variant_loops(variant, steps: int, target_config: str | None = None) -> dict:
     """``loop_iterations`` of one update of ``variant`` at ``steps`` env steps per update, and
-    the widest loop body's ops (``"widest_body"``), compiled for ``target_config``'s GPU if given."""
+    the widest loop body's ops (``"widest_body"``) and the compile seconds, compiled for
+    ``target_config``'s GPU if given."""
     env, params = envs_mjx.make(variant.env_name, **variant.env_static)
     params = params.replace(**variant.env_params)
     static = dict(variant.static, total_steps=steps, steps_per_update=steps)
@@ -41,8 +43,11 @@ def variant_loops(variant, steps: int, target_config: str | None = None) -> dict
 
         on = NamedSharding(deviceless_mesh(target_config, "d"), PartitionSpec())
         carry = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=on), carry)
+    t0 = time.perf_counter()
     text = jax.jit(lambda c: trainer.update(c, hp, params)).lower(carry).compile().as_text()
+    compile_s = time.perf_counter() - t0
     out = loop_iterations(text, skip_op_names=CPU_ONLY_LOOPS)
+    out["compile_s"] = round(compile_s, 1)
     out["widest_body"] = max(while_body_ops(text), key=lambda w: w["n_ops"], default=None)
     return out
 
@@ -62,7 +67,7 @@ def main(argv=None) -> int:
         out = variant_loops(v, args.steps, args.deviceless)
         print(f"{v.name}: {out['total']} loop iterations per update of {args.steps} steps; "
               + "; ".join(f"{n} = {nesting}" for nesting, n in out["loops"])
-              + f"; widest loop body: {out['widest_body']}", flush=True)
+              + f"; widest loop body: {out['widest_body']}; compiled in {out['compile_s']} s", flush=True)
     return 0
 
 
