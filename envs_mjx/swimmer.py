@@ -43,9 +43,10 @@ Solvers (one physics; they differ in float rounding only): ``"lu"`` (``jnp.linal
 ``"gauss"`` (unrolled elimination on the assembled arrays: 3.3x faster than LU at batch 65,536
 on an H100, docs/benchmarks.md) and ``"unrolled"`` (every component a separate scalar, all 8
 substeps of a control step traced as one elementwise graph: XLA:GPU then fuses a Swimmer6
-control step into 8 kernels instead of gauss's 111 at batch 20, but XLA:CPU compiles it 6x
-slower and runs it 2-7x slower). The env default ``"auto"`` picks gauss on a CPU and unrolled
-elsewhere when the program is compiled (``jax.lax.platform_dependent``).
+control step into 4 kernels instead of gauss's 105 at batch 20, compiled for an H100, but
+compiles it several times slower, and XLA:CPU also runs it slower; docs/benchmarks.md). The env
+default ``"auto"`` picks gauss on a CPU and unrolled elsewhere when the program is compiled
+(``jax.lax.platform_dependent``).
 
 Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
@@ -128,9 +129,9 @@ def _dynamics_unrolled(x, u, params):
     elimination), the E rows then give the symmetric positive-definite n x n system
     A_θ θ̈ = rhs_θ − a_G·G̈, solved by unrolled Gaussian elimination (no pivoting: see the
     module docstring), using A_θ = A_θᵀ to form half of it. Under ``vmap`` every value is one
-    [batch] vector and every operation elementwise: no reductions, concatenations or gathers,
-    which are what split the array form into about ten GPU kernels per substep (the ``solver``
-    entry of docs/benchmarks.md). Static matrices (B, C, D) enter as Python constants and
+    [batch] vector and every operation elementwise up to the final stack: no reductions,
+    concatenations or gathers, which are what split the array form into about ten GPU kernels
+    per substep (docs/benchmarks.md, Swimmer6). Static matrices (B, C, D) enter as Python constants and
     their zero entries are skipped.
     """
     n = (x.shape[-1] - 2) // 2
