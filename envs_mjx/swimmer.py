@@ -112,13 +112,20 @@ def _gauss_solve(a, b):
             f = rows[i][k] * inv
             rows[i] = rows[i] - f * rows[k]
             rhs[i] = rhs[i] - f * rhs[k]
+    return jnp.stack(_back_substitute(rows, rhs))
+
+
+def _back_substitute(rows, rhs) -> list:
+    """z of the upper-triangular system ``rows`` z = ``rhs``, unrolled; ``rows[i][j]`` may be
+    rows of arrays (``_gauss_solve``) or per-entry scalars (``_accelerations``)."""
+    n = len(rhs)
     z = [None] * n
     for i in reversed(range(n)):
-        s = rhs[i]
+        acc = rhs[i]
         for j in range(i + 1, n):
-            s = s - rows[i][j] * z[j]
-        z[i] = s / rows[i][i]
-    return jnp.stack(z)
+            acc = acc - rows[i][j] * z[j]
+        z[i] = acc / rows[i][i]
+    return z
 
 
 def _dynamics_unrolled(x, u, params):
@@ -189,13 +196,7 @@ def _accelerations(vgx, vgy, th, om, u, params):
             for j in range(q + 1, n):
                 a[i][j] = a[i][j] - f * a[q][j]
             rhs[i] = rhs[i] - f * rhs[q]
-    thdd = [None] * n
-    for i in reversed(range(n)):
-        acc = rhs[i]
-        for j in range(i + 1, n):
-            acc = acc - a[i][j] * thdd[j]
-        thdd[i] = acc / a[i][i]
-    return gx, gy, thdd
+    return gx, gy, _back_substitute(a, rhs)
 
 
 def dynamics(x, u, params, solver: str = "lu"):
