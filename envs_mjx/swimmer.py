@@ -41,12 +41,14 @@ Gaussian elimination needs no pivoting.
 
 Solvers (one physics; they differ in float rounding only): ``"lu"`` (``jnp.linalg.solve``),
 ``"gauss"`` (unrolled elimination on the assembled arrays: 3.3x faster than LU at batch 65,536
-on an H100, docs/benchmarks.md) and ``"unrolled"`` (every component a separate scalar, all 8
+on an H100, docs/benchmarks.md), ``"unrolled"`` (every component a separate scalar, all 8
 substeps of a control step traced as one elementwise graph: XLA:GPU then fuses a Swimmer6
 control step into 4 kernels instead of gauss's 105 at batch 20, compiled for an H100, but
-compiles it several times slower, and XLA:CPU also runs it slower; docs/benchmarks.md). The env
-default ``"auto"`` picks gauss on a CPU and unrolled elsewhere when the program is compiled
-(``jax.lax.platform_dependent``).
+compiles it several times slower, and XLA:CPU also runs it slower) and ``"scalar"`` (the same
+scalar arithmetic with the substeps in a ``fori_loop``: one fused kernel per substep plus 7 per
+step for a Swimmer6 at batch 20, compiled in 4 s instead of unrolled's 50 s; on XLA:CPU as fast
+as gauss); docs/benchmarks.md. The env default ``"auto"`` picks gauss on a CPU and unrolled
+elsewhere when the program is compiled (``jax.lax.platform_dependent``).
 
 Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
@@ -73,7 +75,7 @@ from envs_mjx.core import Environment
 from envs_mjx.wrappers import DiscreteTorques
 
 
-SOLVERS = ("auto", "lu", "gauss", "unrolled")
+SOLVERS = ("auto", "lu", "gauss", "unrolled", "scalar")
 
 
 @struct.dataclass
@@ -204,9 +206,10 @@ def dynamics(x, u, params, solver: str = "lu"):
 
     ``ẋ = (Ẍ_G, Ÿ_G, θ̇_1, θ̈_1, …, θ̇_n, θ̈_n)``; n = (len(x) - 2) / 2 is static. Units: SI
     with the params' m, l, k. ``solver``: "lu" (``jnp.linalg.solve``), "gauss" (unrolled
-    elimination of the assembled arrays) or "unrolled" (``_dynamics_unrolled``: no arrays).
+    elimination of the assembled arrays) or "unrolled" / "scalar" (``_dynamics_unrolled``: no
+    arrays; the two differ only in how ``Swimmer`` loops over substeps).
     """
-    if solver == "unrolled":
+    if solver in ("unrolled", "scalar"):
         return _dynamics_unrolled(x, u, params)
     n = (x.shape[-1] - 2) // 2
     dtype = x.dtype
@@ -247,7 +250,7 @@ def dynamics(x, u, params, solver: str = "lu"):
     elif solver == "gauss":
         z = _gauss_solve(a, rhs)
     else:
-        raise ValueError(f"solver must be 'lu', 'gauss' or 'unrolled', got {solver!r}")
+        raise ValueError(f"solver must be one of {SOLVERS[1:]}, got {solver!r}")
     return jnp.concatenate([z[:2], jnp.stack([om, z[2:]], axis=-1).reshape(-1)])
 
 
@@ -289,9 +292,9 @@ class Swimmer(Environment):
         args = (state.pos, state.x, u, params, h)
         if self.solver == "auto":  # chosen when the program is compiled, for its platform
             pos, x, reward = jax.lax.platform_dependent(
-                *args, cpu=functools.partial(self._substeps_arrays, solver="gauss"), default=self._substeps_unrolled)
-        elif self.solver == "unrolled":
-            pos, x, reward = self._substeps_unrolled(*args)
+                *args, cpu=functools.partial(self._substeps_arrays, solver="gauss"), default=functools.partial(self._substeps_scalar, unroll=True))
+        elif self.solver in ("unrolled", "scalar"):
+            pos, x, reward = self._substeps_scalar(*args, unroll=self.solver == "unrolled")
         else:
             pos, x, reward = self._substeps_arrays(*args, solver=self.solver)
         state = state.replace(pos=pos, x=x)
@@ -313,20 +316,29 @@ class Swimmer(Environment):
         pos, x, dx = jax.lax.fori_loop(0, self.n_substeps, substep, init, unroll=True)
         return pos, x.at[2::2].set(_wrap_angle(x[2::2])), dx
 
-    def _substeps_unrolled(self, pos, x, u, params, h):
-        """``step_env``'s Euler substeps on per-component values: the state is stacked into
-        an array only once per control step, so no substep boundary splits the GPU kernels."""
+    def _substeps_scalar(self, pos, x, u, params, h, unroll: bool):
+        """``step_env``'s Euler substeps on per-component values ("unrolled", "scalar"): the
+        state is stacked into an array only once per control step. ``unroll`` traces all
+        substeps as one elementwise graph (fewest GPU kernels, slowest compile); otherwise they
+        run in a ``fori_loop``, one loop iteration (one fused kernel on a GPU) per substep."""
         n = self.n_links
         u = [u[j] for j in range(n - 1)]
-        vg = [x[0], x[1]]
-        th, om = [x[2 + 2 * i] for i in range(n)], [x[3 + 2 * i] for i in range(n)]
-        px, py, dx = pos[0], pos[1], jnp.zeros((), x.dtype)
-        for _ in range(self.n_substeps):
-            gx, gy, thdd = _accelerations(vg[0], vg[1], th, om, u, params)
-            px, py, dx = px + h * vg[0], py + h * vg[1], dx + h * vg[0]
-            vg = [vg[0] + h * gx, vg[1] + h * gy]
-            th, om = [t + h * w for t, w in zip(th, om)], [w + h * a for w, a in zip(om, thdd)]
-        x = jnp.stack(vg + [v for i in range(n) for v in (_wrap_angle(th[i]), om[i])], axis=-1)
+
+        def substep(_, carry):
+            vgx, vgy, th, om, px, py, dx = carry
+            gx, gy, thdd = _accelerations(vgx, vgy, th, om, u, params)
+            return (vgx + h * gx, vgy + h * gy, [t + h * w for t, w in zip(th, om)],
+                    [w + h * a for w, a in zip(om, thdd)], px + h * vgx, py + h * vgy, dx + h * vgx)
+
+        carry = (x[0], x[1], [x[2 + 2 * i] for i in range(n)], [x[3 + 2 * i] for i in range(n)],
+                 pos[0], pos[1], jnp.zeros((), x.dtype))
+        if unroll:
+            for i in range(self.n_substeps):
+                carry = substep(i, carry)
+        else:
+            carry = jax.lax.fori_loop(0, self.n_substeps, substep, carry)
+        vgx, vgy, th, om, px, py, dx = carry
+        x = jnp.stack([vgx, vgy] + [v for i in range(n) for v in (_wrap_angle(th[i]), om[i])], axis=-1)
         return jnp.stack([px, py], axis=-1), x, dx
 
     def _obs(self, state):

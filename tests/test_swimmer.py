@@ -273,8 +273,9 @@ def test_env_step_jit_vs_nojit_and_vmap():
 
 
 def test_solvers_step_alike_and_auto_is_gauss_on_cpu():
-    # the unrolled control step (all substeps as one scalar graph, the GPU default) follows the
-    # array form; with other params too (traced m, l, k, dt) and torques beyond the clip
+    # the scalar control steps ("unrolled": all substeps as one graph, the GPU default;
+    # "scalar": one substep per loop iteration) follow the array form; with other params too
+    # (traced m, l, k, dt) and torques beyond the clip
     rng = np.random.default_rng(5)
     n, batch = 3, 16  # 6 links: the same code, 4x the CPU compile time
     x0 = jnp.asarray(random_states(rng, n, batch, vel=1.0), jnp.float32)
@@ -282,7 +283,7 @@ def test_solvers_step_alike_and_auto_is_gauss_on_cpu():
     us = jnp.asarray(rng.uniform(-6, 6, (10, batch, n - 1)), jnp.float32)
     q = SwimmerParams(mass=1.5, length=0.8, viscosity=7.0, dt=0.03)
     runs = {}
-    for solver in ("gauss", "unrolled", "auto"):
+    for solver in ("gauss", "unrolled", "scalar", "auto"):
         env = Swimmer(n, obs="full", solver=solver)
 
         def roll(s, u, env=env):
@@ -290,10 +291,19 @@ def test_solvers_step_alike_and_auto_is_gauss_on_cpu():
             return s, (s.x, s.pos, r)
 
         runs[solver] = [np.asarray(v) for v in jax.jit(lambda s: jax.lax.scan(roll, s, us)[1])(states)]
-    for a, b in zip(runs["unrolled"], runs["gauss"]):
-        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.abs(b).max())
-    assert np.all(np.abs(runs["unrolled"][0][..., 2::2]) <= np.pi)  # angles wrapped
-    assert not np.array_equal(runs["unrolled"][0], runs["gauss"][0])  # a different float graph
+    for solver in ("unrolled", "scalar"):
+        for a, b in zip(runs[solver], runs["gauss"]):
+            np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.abs(b).max())
+        assert np.all(np.abs(runs[solver][0][..., 2::2]) <= np.pi)  # angles wrapped
+        assert not np.array_equal(runs[solver][0], runs["gauss"][0])  # a different float graph
+    # "scalar" keeps its substeps in a loop, "unrolled" traces them out (the trade of kernels
+    # per step against compile time, docs/benchmarks.md)
+    one_state = jax.tree.map(lambda v: v[0], states)
+
+    def n_loops(solver):  # fori_loop with static bounds traces to a scan
+        jaxpr = str(jax.make_jaxpr(Swimmer(n, obs="full", solver=solver).step_env)(None, one_state, us[0, 0], q))
+        return jaxpr.count("scan[") + jaxpr.count("while[")
+    assert n_loops("scalar") == 1 and n_loops("unrolled") == 0
     # "auto" compiles the gauss form on a CPU: one step is bit-equal to it
     one = {s: jax.jit(jax.vmap(Swimmer(n, obs="full", solver=s).step_env, (None, 0, 0, None)))(None, states, us[0], q)[1].x
            for s in ("gauss", "auto")}

@@ -138,7 +138,7 @@ def main():
     ap.add_argument("--batches", default="1,16,256,1024" if on_cpu else "1,4,16,64,256,1024,4096,16384,65536")
     ap.add_argument("--steps", type=int, default=100 if on_cpu else 1000)
     ap.add_argument("--links", default="3,6")
-    ap.add_argument("--solvers", default="gauss,unrolled")
+    ap.add_argument("--solvers", default="gauss,unrolled,scalar")
     ap.add_argument("--max-call-s", type=float, default=20.0, help="shrink steps beyond this estimate")
     ap.add_argument("--repeats", type=int, default=3, help="timed calls after the compile call; min kept")
     ap.add_argument("--mjx", action="store_true", help="also time the MJX 6-link capsule swimmer")
