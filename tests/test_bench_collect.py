@@ -62,6 +62,22 @@ def test_entries_carry_the_measuring_machines_versions(tmp_path):
     assert entries["qlearning_mc3d"]["date"] is None  # not recorded where it was measured
 
 
+def test_swimmer_entry_takes_the_fastest_solver_of_the_same_card(tmp_path):
+    def sw(solver, batch, rate):
+        return dict(impl="jax_coulom", n_links=6, solver=solver, batch=batch, steps_per_s=rate, compile_s=2.0)
+
+    card = "NVIDIA H100 80GB HBM3"
+    (tmp_path / "swimmer.json").write_text(json.dumps({"device": card, "results": [
+        sw("gauss", 65536, 1.3e8), sw("scalar", 65536, 1.5e8),
+        dict(impl="mjx_capsule", batch=8192, steps_per_s=1.8e6, compile_s=9.0)]}))
+    (tmp_path / "swimmer_unrolled.json").write_text(json.dumps({"device": card, "results": [sw("unrolled", 65536, 2.0e8)]}))
+    entry = {e["name"]: e for e in _run_all().collect(tmp_path, {})}["swimmer6_env"]
+    assert entry["steps_per_s"] == 2.0e8 and "solver unrolled" in entry["notes"] and entry["peer_steps_per_s"] == 1.8e6
+    (tmp_path / "swimmer_unrolled.json").write_text(json.dumps({"device": "NVIDIA H200", "results": [sw("unrolled", 65536, 3e8)]}))
+    entry = {e["name"]: e for e in _run_all().collect(tmp_path, {})}["swimmer6_env"]
+    assert entry["steps_per_s"] == 1.5e8 and "solver scalar" in entry["notes"]  # another card's file is left out
+
+
 def test_stamp_adds_versions_once(tmp_path):
     mod = _run_all()
     p = tmp_path / "x.json"

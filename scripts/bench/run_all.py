@@ -25,8 +25,11 @@ ROOT = Path(__file__).resolve().parents[2]
 WORKLOADS = {  # raw file -> (command, seconds)
     "bandwidth.json": (["scripts/bench/run_all.py", "--bandwidth-only"], 60),  # --raw added below
     "mountain_car.json": (["scripts/bench/mountain_car.py"], 120),
-    "swimmer.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "gauss", "--mjx",
-                      "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 200),
+    "swimmer.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "gauss,scalar", "--mjx",
+                      "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 240),
+    # the env's GPU default (solver "auto" = unrolled) compiles 10x slower: three batches only
+    "swimmer_unrolled.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "unrolled",
+                               "--batches", "20,1024,65536"], 240),
     "ball_table.json": (["scripts/bench/ball_table.py", "--batches", "1,64,512,2048,8192", "--steps", "200"], 150),
     "qlearning.json": (["scripts/bench/qlearning.py"], 300),
     # the fused kernel next to lax.scan at 4,096 and 16,384 seeds (the full scaling is
@@ -121,9 +124,10 @@ def collect(raw: Path, old: dict) -> list[dict]:
                                                        + (f"; with push='compare': {compare}" if compare else ""),
                                                  peer="gymnax MountainCar-v0", peer_steps_per_s=peer and peer["steps_per_s"]),
                                            device=mc["device"])
-    sw = load("swimmer.json")
+    sw, swu = load("swimmer.json"), load("swimmer_unrolled.json")
     if sw:
-        ours = _best(sw["results"], "jax_coulom", n_links=6)
+        same_card = swu and swu["device"] == sw["device"]
+        ours = _best(sw["results"] + (swu["results"] if same_card else []), "jax_coulom", n_links=6)
         peer = _best(sw["results"], "mjx_capsule")
         entries["swimmer6_env"] = dict(entry(sw, "swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
                                              notes=f"6-link Coulom swimmer control steps (0.02 s = 8 Euler substeps), solver {ours['solver']}; "
