@@ -26,7 +26,7 @@ WORKLOADS = {  # raw file -> (command, seconds)
     "bandwidth.json": (["scripts/bench/run_all.py", "--bandwidth-only"], 60),  # --raw added below
     "mountain_car.json": (["scripts/bench/mountain_car.py"], 120),
     "swimmer.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "gauss,scalar", "--mjx",
-                      "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 240),
+                      "--mjx-batches", "1024,8192", "--mjx-steps", "50"], 300),
     # the env's GPU default (solver "auto" = unrolled) compiles 10x slower: three batches only
     "swimmer_unrolled.json": (["scripts/bench/swimmer.py", "--links", "6", "--solvers", "unrolled",
                                "--batches", "20,1024,65536"], 240),
