@@ -48,7 +48,8 @@ compiles it several times slower, and XLA:CPU also runs it slower) and ``"scalar
 scalar arithmetic with the substeps in a ``fori_loop``: one fused kernel per substep plus 7 per
 step for a Swimmer6 at batch 20, compiled in 4 s instead of unrolled's 50 s; on XLA:CPU as fast
 as gauss); docs/benchmarks.md. The env default ``"auto"`` picks gauss on a CPU and unrolled
-elsewhere when the program is compiled (``jax.lax.platform_dependent``).
+elsewhere when the program is compiled (``jax.lax.platform_dependent``): on an H100 (session 42)
+unrolled ran Swimmer6 1.07x as fast as scalar at batch 65,536 and 2.5x at 20 (6.5x / 3.4x gauss).
 
 Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
