@@ -19,6 +19,8 @@ standard ±0.07 (the car's actual speed bound) and document that choice here.
 """
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -53,13 +55,15 @@ class MountainCarState:
 class MountainCar(Environment):
     """Mountain Car with ``n_axes`` position axes (static).
 
-    ``push`` (static) picks how an action becomes its per-axis push: "gather" (default) indexes
-    the action table, which keeps float64 steps bit-exact with Gymnasium on XLA:CPU; "compare"
-    computes the same -1/0/+1 from two compares, with no gather. Both give the same push, but
-    XLA:CPU compiles the float64 step differently: 23 of 2,000 test transitions differ from
-    Gymnasium's by up to 5.6e-17. "compare" was meant to let a GPU fuse the velocity update
-    into the rest of the step; on an H100 (session 18, docs/benchmarks.md) it still compiles to
-    one more kernel per step than gymnax's and runs at 0.98-1.02x "gather", so it stays opt-in.
+    ``push`` (static) picks how an action becomes its per-axis push: "gather" indexes the action
+    table, which keeps float64 steps bit-exact with Gymnasium on XLA:CPU; "compare" computes
+    the same -1/0/+1 from two compares, with no gather. Both give the same push, but XLA:CPU
+    compiles the float64 step differently: 23 of 2,000 test transitions differ from Gymnasium's
+    by up to 5.6e-17. "auto" (default) is "gather" where the program is compiled for a CPU and
+    "compare" elsewhere (``jax.lax.platform_dependent``): on an H100 (session 42,
+    docs/benchmarks.md) the compare step ran 1.01-1.07x gymnax at batch 64-65,536 in 10 of 11
+    measurements (0.93x once, at 1,024) and 1.03-1.05x the gather step at 65,536, where the gather
+    step ran 0.98x gymnax.
 
     With one axis the state's position and velocity are scalars, as Gymnasium's and gymnax's
     are, not shape-(1,) arrays: batched, every array of the step is then ``[batch]``. Mixed
@@ -71,9 +75,9 @@ class MountainCar(Environment):
     A shape-(1,) state still steps correctly (everything broadcasts), as the tests check.
     """
 
-    PUSH_FORMS = ("gather", "compare")
+    PUSH_FORMS = ("auto", "gather", "compare")
 
-    def __init__(self, n_axes: int = 1, push: str = "gather"):
+    def __init__(self, n_axes: int = 1, push: str = "auto"):
         if int(n_axes) not in (1, 2, 3):
             raise ValueError(f"n_axes must be 1, 2 or 3, got {n_axes!r}")
         if push not in self.PUSH_FORMS:
@@ -133,8 +137,17 @@ class MountainCar(Environment):
 
     def push_of(self, action, dtype):
         """Per-axis push in {-1, 0, +1} of ``action`` (int scalar), shape [n_axes] (one axis: a scalar)."""
+        if self.push == "auto":  # chosen when the program is compiled, for its platform
+            return jax.lax.platform_dependent(action, cpu=functools.partial(self._gathered_push, dtype=dtype),
+                                              default=functools.partial(self._compared_push, dtype=dtype))
         if self.push == "compare":
-            return (action == self._right).astype(dtype) - (action == self._left).astype(dtype)
+            return self._compared_push(action, dtype)
+        return self._gathered_push(action, dtype)
+
+    def _compared_push(self, action, dtype):
+        return (action == self._right).astype(dtype) - (action == self._left).astype(dtype)
+
+    def _gathered_push(self, action, dtype):
         # a table gather, not arithmetic on the action: the arithmetic form changes how XLA:CPU
         # vectorises the step (cos included) and loses float64 bit-exactness with Gymnasium
         return jnp.asarray(self._push, dtype)[action]
@@ -177,5 +190,6 @@ class MountainCar(Environment):
         return spaces.Discrete(self.n_actions)
 
     def __repr__(self):
-        extra = "" if self.push == "gather" else f", push={self.push!r}"
+        # the default prints nothing, so demonstration cache keys (jaxrl_hrc.demos) stay as they were
+        extra = "" if self.push == "auto" else f", push={self.push!r}"
         return f"MountainCar(n_axes={self.n_axes}{extra})"

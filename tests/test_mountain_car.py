@@ -269,3 +269,34 @@ def test_compare_push_equals_the_action_table(k):
         np.testing.assert_allclose(np.asarray(leaf_g, np.float64), np.asarray(leaf_c, np.float64), rtol=0, atol=1e-7)
     with pytest.raises(ValueError, match="push must be one of"):
         MountainCar(k, push="table")
+
+
+def _lowered_step(env, platform):
+    """StableHLO of a batched reset + step of ``env``, lowered for ``platform`` (no device needed)."""
+    params = env.default_params()
+
+    def step(key, action):
+        _, state = env.reset_env(key, params)
+        return env.step_env(key, state, action, params)
+
+    keys = jax.random.split(jax.random.PRNGKey(0), 8)
+    lowered = jax.jit(jax.vmap(step)).trace(keys, jnp.zeros(8, jnp.int32)).lower(lowering_platforms=(platform,))
+    return lowered.as_text()
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_auto_push_is_gather_on_cpu_and_compare_elsewhere(k):
+    """push="auto" (the default) lowers to the table gather for a CPU and to the compare form for
+    a GPU: the CUDA module has no gather left, the CPU one keeps it, and the compiled CPU step
+    has no conditional (the platform choice is made when compiling)."""
+    assert MountainCar(k).push == "auto" and repr(MountainCar(k)) == f"MountainCar(n_axes={k})"
+    auto, gather, compare = (MountainCar(k, push=p) for p in ("auto", "gather", "compare"))
+    assert "stablehlo.gather" in _lowered_step(gather, "cuda")  # the check can see a gather
+    assert "stablehlo.gather" not in _lowered_step(auto, "cuda")
+    assert "stablehlo.gather" not in _lowered_step(compare, "cuda")
+    assert "stablehlo.gather" in _lowered_step(auto, "cpu")
+    params = auto.default_params()
+    keys = jax.random.split(jax.random.PRNGKey(1), 8)
+    step = jax.vmap(lambda key, a: auto.step_env(key, auto.reset_env(key, params)[1], a, params))
+    compiled = jax.jit(step).lower(keys, jnp.zeros(8, jnp.int32)).compile().as_text()
+    assert "conditional(" not in compiled

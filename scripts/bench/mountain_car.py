@@ -3,7 +3,9 @@
 Both run the same program shape: ``vmap`` over the batch inside one ``lax.scan`` over
 steps, random actions, auto-reset (ours: ``envs_mjx.AutoReset``; gymnax: its built-in
 ``step`` auto-reset). Compile excluded; fastest of ``--repeats`` timed calls. Rows
-``envs_mjx_compare`` time ours with ``MountainCar(push="compare")`` (no action-table gather).
+``envs_mjx`` time the default (``push="auto"``: the compare form on a GPU, the table gather on a
+CPU), rows ``envs_mjx_gather`` ``MountainCar(push="gather")`` on every platform (the default
+until session 42; raw files before it have ``envs_mjx_compare`` rows instead).
 
   PYTHONPATH=. python3 scripts/bench/mountain_car.py --out mc.json
 
@@ -51,9 +53,9 @@ def ours_program(batch, steps):
     return random_rollout_program(envs_mjx.AutoReset(env), params, batch, steps)
 
 
-def ours_compare_program(batch, steps):
-    """Ours with ``push="compare"`` (no action-table gather; see ``envs_mjx.mountain_car``)."""
-    env = envs_mjx.MountainCar(1, push="compare")
+def ours_gather_program(batch, steps):
+    """Ours with ``push="gather"`` (the action-table gather on every platform; see ``envs_mjx.mountain_car``)."""
+    env = envs_mjx.MountainCar(1, push="gather")
     return random_rollout_program(envs_mjx.AutoReset(env), env.default_params(), batch, steps)
 
 
@@ -91,7 +93,7 @@ def main():
                     help="time nothing; compile for the GPU this XLA target config describes, without one")
     args = ap.parse_args()
     batches = [int(b) for b in args.batches.split(",")]
-    makers = [("envs_mjx", ours_program), ("envs_mjx_compare", ours_compare_program)] + (
+    makers = [("envs_mjx", ours_program), ("envs_mjx_gather", ours_gather_program)] + (
         [] if args.no_peer else [("gymnax", gymnax_program)])
     if args.deviceless:
         key = deviceless_key(args.deviceless)
@@ -103,7 +105,7 @@ def main():
     doc = {"benchmark": "mountain_car_env", "device": device_kind(), "jax": jax.__version__,
            "dtype": str(jnp.zeros(()).dtype), "results": []}
     sweep_batches(doc, args.out, "envs_mjx", ours_program, batches, args.steps, 20.0, {}, args.repeats)
-    sweep_batches(doc, args.out, "envs_mjx_compare", ours_compare_program, batches, args.steps, 20.0, {}, args.repeats)
+    sweep_batches(doc, args.out, "envs_mjx_gather", ours_gather_program, batches, args.steps, 20.0, {}, args.repeats)
     if not args.no_peer:
         sweep_batches(doc, args.out, "gymnax", gymnax_program, batches, args.steps, 20.0, {}, args.repeats)
     if args.hlo_batch:  # where a latency-bound step loop spends its time: the kernels per iteration

@@ -118,10 +118,11 @@ def collect(raw: Path, old: dict) -> list[dict]:
         def ratios(impl):
             return {r["batch"]: round(r["steps_per_s"] / p["steps_per_s"], 3) for r in mc["results"] if r["impl"] == impl
                     for p in mc["results"] if p["impl"] == "gymnax" and p["batch"] == r["batch"]}
-        compare = ratios("envs_mjx_compare")  # MountainCar(push="compare") rows, where the raw file has them
+        # the other push form's rows, where the raw file has them: "compare" before session 42, "gather" since
+        others = "".join(f"; with push='{form}': {r}" for form in ("compare", "gather") if (r := ratios(f"envs_mjx_{form}")))
         entries["mountain_car_env"] = dict(entry(mc, "mountain_car_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
                                                  notes=f"MountainCar2D random actions, auto-reset; ours/gymnax by batch: {ratios('envs_mjx')}"
-                                                       + (f"; with push='compare': {compare}" if compare else ""),
+                                                       + others,
                                                  peer="gymnax MountainCar-v0", peer_steps_per_s=peer and peer["steps_per_s"]),
                                            device=mc["device"])
     sw, swu = load("swimmer.json"), load("swimmer_unrolled.json")
