@@ -76,6 +76,12 @@ def test_swimmer_entry_takes_the_fastest_solver_of_the_same_card(tmp_path):
     (tmp_path / "swimmer_unrolled.json").write_text(json.dumps({"device": "NVIDIA H200", "results": [sw("unrolled", 65536, 3e8)]}))
     entry = {e["name"]: e for e in _run_all().collect(tmp_path, {})}["swimmer6_env"]
     assert entry["steps_per_s"] == 1.5e8 and "solver scalar" in entry["notes"]  # another card's file is left out
+    (tmp_path / "swimmer_unrolled.json").write_text(json.dumps(
+        {"device": card, "date": "2026-12-21", "results": [sw("unrolled", 65536, 7.8e8)]}))
+    entry = {e["name"]: e for e in _run_all().collect(tmp_path, {})}["swimmer6_env"]
+    # same card name, another run: ours is the faster file's, and the peer of the other run is not paired with it
+    assert entry["steps_per_s"] == 7.8e8 and entry["date"] == "2026-12-21"
+    assert entry["peer_steps_per_s"] is None and "peer not measured in this run" in entry["notes"]
 
 
 def test_stamp_adds_versions_once(tmp_path):
@@ -149,3 +155,21 @@ def test_a_qlearning_update_runs_one_loop_iteration_per_step_plus_the_evaluation
         got = config_loop_iterations.variant_loops(q, steps)
         assert got["total"] == steps + 500, got
         assert sorted(n for _, n in got["loops"]) == sorted([steps, 500])
+
+
+def test_figure_set_entry_reports_its_wall_time_and_where_runs_ran(tmp_path):
+    """The figure set is timed by scripts/gpu/post_idrrl_figures.py, not by run_all: its entry takes
+    the wall time, the finished count and each run's platform from that raw file."""
+    mod = _run_all()
+    jobs = [dict(name=f"mc3d_{i}", rc=0, start_s=5, wall_s=100 + i, platform="cpu") for i in range(3)] + [
+        dict(name="swimmer6_idrrl", rc=1, start_s=6, wall_s=530, platform="cuda")]
+    (tmp_path / "idrrl_figures.json").write_text(json.dumps(
+        {"device": "NVIDIA H200", "versions": {"jax": "0.11.2"}, "date": "2026-12-21", "git_revision": "82daea4167",
+         "n_runs": 4, "n_finished": 3, "first_start_to_last_end_s": 531, "unfinished": ["swimmer6_idrrl"],
+         "jobs": jobs, "runs": [{"n_seeds": 20}, {"n_seeds": 20}]}))
+    entries = mod.collect(tmp_path, {})
+    fig = {e["name"]: e for e in entries}["idrrl_figures"]
+    assert fig["wall_s"] == 531 and fig["n_finished"] == 3 and fig["batch"] == 20 and fig["steps_per_s"] is None
+    assert fig["device"] == "NVIDIA H200" and fig["date"] == "2026-12-21"
+    assert "3 runs on cpu; 1 runs on cuda" in fig["notes"] and "['swimmer6_idrrl']" in fig["notes"]
+    assert "531 s wall" in mod.table(entries)

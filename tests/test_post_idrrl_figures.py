@@ -1,6 +1,8 @@
 """scripts/gpu/post_idrrl_figures.py: a figure-set call's jobs and returns, set against the CPU runs."""
+import datetime
 import json
 import math
+import os
 
 import pytest
 
@@ -27,9 +29,13 @@ def test_jobs_and_returns_against_cpu(tmp_path):
     cpu = tmp_path / "cpu.json"
     cpu.write_text(json.dumps(dict(runs=_summary("MC3D", "q", -92.0, 4.0)["runs"])))
     out = tmp_path / "out.json"
+    # the set's date is its jobs.txt's last write (kept by tar), not the day the file is re-made
+    end = datetime.datetime(2026, 12, 20, 23, 59, 0).timestamp()
+    os.utime(r / "jobs.txt", (end, end))
     assert post_idrrl_figures.main([str(r), "--out", str(out), "--cpu", str(cpu)]) == 0
     d = json.loads(out.read_text())
     assert d["device"] == "GPU X" and d["n_runs"] == 2 and d["n_finished"] == 1
+    assert d["date"] == "2026-12-20"
     assert [j["platform"] for j in d["jobs"]] == ["cuda", "cuda"]
     assert d["unfinished"] == ["mc3d_idrrl"]
     assert d["first_start_to_last_end_s"] == 7 + 534 - 6

@@ -21,12 +21,14 @@ CUDA plugin (not a project dependency; about 480 MB), installed apart, e.g.
 from __future__ import annotations
 
 import argparse
+import datetime
 
 import jax
 import jax.numpy as jnp
 
 import envs_mjx
 from jaxrl_hrc.bench import device_kind, deviceless_key, sweep_batches, while_body_ops, write_json
+from jaxrl_hrc.run_info import versions
 
 
 def random_rollout_program(env, params, batch, steps, n_actions=3):
@@ -102,7 +104,9 @@ def main():
         record_loop_bodies(doc, args.out, args.hlo_batch or 8192, makers, key)
         write_json(args.out, doc)
         return
+    # versions and date of this machine, since run_all's collector often runs later elsewhere
     doc = {"benchmark": "mountain_car_env", "device": device_kind(), "jax": jax.__version__,
+           "versions": versions(), "date": datetime.date.today().isoformat(),
            "dtype": str(jnp.zeros(()).dtype), "results": []}
     sweep_batches(doc, args.out, "envs_mjx", ours_program, batches, args.steps, 20.0, {}, args.repeats)
     sweep_batches(doc, args.out, "envs_mjx_gather", ours_gather_program, batches, args.steps, 20.0, {}, args.repeats)

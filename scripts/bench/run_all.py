@@ -92,7 +92,7 @@ def _measured(raw_file: dict) -> dict:
         return {"versions": raw_file["versions"], "date": raw_file.get("date")}
     jax_v = raw_file.get("jax") or raw_file.get("jax_version")
     return {"versions": {"jax": jax_v, "note": "only the jax version was recorded where this was measured"},
-            "date": None}  # not recorded either
+            "date": raw_file.get("date")}  # None where not recorded either
 
 
 def _pm(d: dict) -> str:
@@ -128,13 +128,26 @@ def collect(raw: Path, old: dict) -> list[dict]:
     sw, swu = load("swimmer.json"), load("swimmer_unrolled.json")
     if sw:
         same_card = swu and swu["device"] == sw["device"]
-        ours = _best(sw["results"] + (swu["results"] if same_card else []), "jax_coulom", n_links=6)
+        # run_all writes both files in one call; a swimmer_unrolled.json of another date is another run
+        same_run = same_card and swu.get("date") == sw.get("date")
+        src = sw
+        if same_card:
+            best_u, best_s = _best(swu["results"], "jax_coulom", n_links=6), _best(sw["results"], "jax_coulom", n_links=6)
+            if best_u and (not best_s or best_u["steps_per_s"] > best_s["steps_per_s"]):
+                src = swu
+        ours = _best(src["results"], "jax_coulom", n_links=6)
         peer = _best(sw["results"], "mjx_capsule")
-        entries["swimmer6_env"] = dict(entry(sw, "swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
+        # a peer's figure counts only if measured in the same run as ours (issue 10); else it is named in the notes
+        apart = src is swu and not same_run and peer
+        peer_note = (f"peer not measured in this run: MJX 6-link capsule swimmer {peer['steps_per_s']:.3g} at batch "
+                     f"{peer['batch']} in raw/swimmer.json (date {sw.get('date')})" if apart else
+                     f"peer: MJX 6-link capsule swimmer, 10 x 0.002 s per control step, batch {peer and peer['batch']}")
+        entries["swimmer6_env"] = dict(entry(src, "swimmer6_env", ours["batch"], ours["steps_per_s"], ours["compile_s"],
                                              notes=f"6-link Coulom swimmer control steps (0.02 s = 8 Euler substeps), solver {ours['solver']}; "
-                                                   f"peer: MJX 6-link capsule swimmer, 10 x 0.002 s per control step, batch {peer and peer['batch']}",
-                                             peer="MJX 6-link swimmer", peer_steps_per_s=peer and peer["steps_per_s"]),
-                                       device=sw["device"])
+                                                   + peer_note,
+                                             peer=None if apart else "MJX 6-link swimmer",
+                                             peer_steps_per_s=None if apart else peer and peer["steps_per_s"]),
+                                       device=src["device"])
     bt = load("ball_table.json")
     if bt:
         row = max(bt["rows"], key=lambda r: r["env_steps_per_s"])
@@ -174,6 +187,19 @@ def collect(raw: Path, old: dict) -> list[dict]:
                   f"{pb['ours'].get('wall_s', float('nan')):.0f} s, brax {brax.get('wall_s', float('nan')):.0f} s; "
                   f"raw/ppo_vs_brax.json",
             peer="brax ppo", peer_steps_per_s=brax.get("steps_per_s")), device=pb.get("device"))
+    fig = load("idrrl_figures.json")  # written by scripts/gpu/post_idrrl_figures.py, not by a workload above
+    if fig:
+        on = {}
+        for j in fig["jobs"]:
+            on.setdefault(j.get("platform") or "?", []).append(j["name"])
+        where = "; ".join(f"{len(v)} runs on {k}" for k, v in sorted(on.items()))
+        entries["idrrl_figures"] = dict(entry(
+            fig, "idrrl_figures", max((r["n_seeds"] for r in fig["runs"]), default=None), None, None,
+            notes=f"seed-000 figure set: wall time from the first run's start to the last run's end, "
+                  f"{fig['n_finished']} of {fig['n_runs']} runs finished ({where}); unfinished {fig['unfinished']}; "
+                  f"scripts/gpu/idrrl_figures.sh at {str(fig.get('git_revision'))[:7]}, raw/idrrl_figures.json",
+            wall_s=fig["first_start_to_last_end_s"], n_runs=fig["n_runs"], n_finished=fig["n_finished"]),
+            device=fig.get("device"))
     return list(entries.values())
 
 
@@ -181,8 +207,10 @@ def table(entries) -> str:
     lines = [f"{'name':<18}{'device':<24}{'batch':>7}{'steps/s':>12}{'peer steps/s':>14}{'ratio':>7}"]
     for e in entries:
         peer = e.get("peer_steps_per_s")
-        ratio = f"{e['steps_per_s'] / peer:.2f}" if peer else "-"
-        lines.append(f"{e['name']:<18}{str(e['device'])[:23]:<24}{str(e['batch']):>7}{e['steps_per_s']:>12.3e}"
+        ratio = f"{e['steps_per_s'] / peer:.2f}" if peer and e["steps_per_s"] else "-"
+        # a wall-time workload (the figure set) has no rate: its wall time stands in the rate's column
+        rate = f"{e['steps_per_s']:.3e}" if e["steps_per_s"] is not None else f"{e.get('wall_s', '?')} s wall"
+        lines.append(f"{e['name']:<18}{str(e['device'])[:23]:<24}{str(e['batch']):>7}{rate:>12}"
                      f"{(f'{peer:.3e}' if peer else '-'):>14}{ratio:>7}")
     return "\n".join(lines)
 

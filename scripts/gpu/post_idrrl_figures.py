@@ -13,6 +13,7 @@ z = (gpu - cpu) / sqrt(sem_gpu^2 + sem_cpu^2), so a device or code difference sh
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import math
 import re
@@ -73,7 +74,9 @@ def main(argv=None) -> int:
     info = (on_card or list(infos.values()) or [{}])[0]
     out = dict(name="idrrl_figures", device=info.get("device"),
                devices=sorted({i["device"] for i in infos.values() if i.get("device")}), versions=info.get("versions"),
-               git_revision=info.get("git_revision"), n_runs=len(jobs),
+               git_revision=info.get("git_revision"),
+               # jobs.txt's last write is the set's end; tar keeps that time, so a re-run here agrees
+               date=datetime.date.fromtimestamp((r / "jobs.txt").stat().st_mtime).isoformat(), n_runs=len(jobs),
                n_finished=sum(j["rc"] == 0 for j in jobs),
                first_start_to_last_end_s=max(ends) - min(j["start_s"] for j in jobs),
                unfinished=[j["name"] for j in jobs if j["rc"] != 0], jobs=jobs, runs=runs)
