@@ -63,8 +63,8 @@ class MountainCar(Environment):
     "compare" elsewhere (``jax.lax.platform_dependent``): on an H100 (session 42,
     docs/benchmarks.md) the compare step ran 1.01-1.07x gymnax at batch 64-65,536 in 10 of 11
     measurements (0.93x once, at 1,024) and 1.03-1.05x the gather step at 65,536, where the gather
-    step ran 0.98x gymnax; on an H200 (session 43) the "auto" default ran 0.97-1.12x gymnax
-    (>= 1.0x in 6 of 10), i.e. at parity below 65,536, where a call is latency bound.
+    step ran 0.98x gymnax; in session 43 the "auto" default ran 0.99-1.05x gymnax on an H100
+    and 0.97-1.12x on an H200 (>= 1.0x in 6 of 10 on each): at parity, not cleanly above.
 
     With one axis the state's position and velocity are scalars, as Gymnasium's and gymnax's
     are, not shape-(1,) arrays: batched, every array of the step is then ``[batch]``. Mixed
