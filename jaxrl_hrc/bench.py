@@ -129,20 +129,27 @@ def _hlo_computations(hlo_text: str) -> dict:
             re.finditer(r"^(?:ENTRY )?%?([\w.\-]+) \(.*?\{\n(.*?)^\}", hlo_text, re.S | re.M)}
 
 
-def while_body_ops(hlo_text: str) -> list[dict]:
+def while_body_ops(hlo_text: str, kernels: bool = False) -> list[dict]:
     """Per ``while`` of a compiled HLO module (``jit(f).lower(x).compile().as_text()``): its
     body computation's name and how many instructions of each opcode it holds, kernel-less ones
     (parameter, tuple, get-tuple-element, constant, bitcast) left out. On a GPU, after fusion,
-    that is roughly the kernels launched per iteration, which bounds a latency-bound step loop."""
+    that is roughly the kernels launched per iteration, which bounds a latency-bound step loop.
+    ``kernels=True`` also lists them in order as ``[name, opcode, result shape, op_name]``, the
+    op_name saying which line of the traced program each came from."""
     comps = _hlo_computations(hlo_text)
     out = []
     for name in re.findall(r"\bwhile\(.*?\bbody=%?([\w.\-]+)", hlo_text):
-        ops = collections.Counter()
+        ops, listed = collections.Counter(), []
         for line in comps.get(name, "").splitlines():
             op = re.search(r"= [^=]*?\b([a-z][a-z\-]*)\(", line)
             if op and op.group(1) not in _NO_KERNEL:
                 ops[op.group(1)] += 1
-        out.append({"body": name, "ops": dict(sorted(ops.items())), "n_ops": sum(ops.values())})
+                if kernels:
+                    head = re.match(r"\s*(?:ROOT )?%?([\w.\-]+) = (\S+)", line)
+                    where = re.search(r'op_name="([^"]*)"', line)
+                    listed.append([head.group(1), op.group(1), head.group(2).rstrip(","), where.group(1) if where else ""])
+        out.append({"body": name, "ops": dict(sorted(ops.items())), "n_ops": sum(ops.values()),
+                    **({"kernels": listed} if kernels else {})})
     return out
 
 

@@ -94,17 +94,36 @@ def reuse_step(qf: qlearning.LinearQ, env, key, weights, env_state, obs, hparams
 
 
 # ---- transfer rule -----------------------------------------------------------------
-class Transfer(NamedTuple):
-    stage: Any  # int32, current stage
-    stage_episodes: Any  # int32, episodes finished in this stage
-    streak: Any  # int32, consecutive converged episodes
-    ep_updates: Any  # int32, updates in the running episode
-    ep_unchanged: Any  # int32, of which left the greedy action unchanged
+_TRANSFER_FIELDS = ("stage", "stage_episodes", "streak", "ep_updates", "ep_unchanged")
+
+
+@struct.dataclass
+class Transfer:
+    """The transfer rule's counters, held as one int32[5] vector: five scalar loop-carried
+    values each cost their own tiny GPU kernel per env step; one vector is updated by one.
+
+    ``stage`` current stage; ``stage_episodes`` episodes finished in it; ``streak`` consecutive
+    converged episodes; ``ep_updates`` updates in the running episode; ``ep_unchanged`` of
+    which left the greedy action unchanged.
+    """
+    counts: Any  # int32[5], in the order of _TRANSFER_FIELDS
+
+    stage = property(lambda self: self.counts[0])
+    stage_episodes = property(lambda self: self.counts[1])
+    streak = property(lambda self: self.counts[2])
+    ep_updates = property(lambda self: self.counts[3])
+    ep_unchanged = property(lambda self: self.counts[4])
+
+    @classmethod
+    def of(cls, **fields) -> "Transfer":
+        return cls(jnp.stack([jnp.asarray(fields[f], jnp.int32) for f in _TRANSFER_FIELDS]))
+
+    def _replace(self, **fields) -> "Transfer":
+        return Transfer.of(**{f: fields.get(f, getattr(self, f)) for f in _TRANSFER_FIELDS})
 
 
 def transfer_init() -> Transfer:
-    z = jnp.zeros((), jnp.int32)
-    return Transfer(z, z, z, z, z)
+    return Transfer(jnp.zeros((len(_TRANSFER_FIELDS),), jnp.int32))
 
 
 def transfer_step(t: Transfer, unchanged, done, n_stages: int, threshold, patience: int,
@@ -125,7 +144,7 @@ def transfer_step(t: Transfer, unchanged, done, n_stages: int, threshold, patien
         ready = ready | (episodes >= max_episodes)
     advance = done & ready & (t.stage < n_stages - 1)
     zero = jnp.zeros((), jnp.int32)
-    new = Transfer(
+    new = Transfer.of(
         stage=t.stage + advance.astype(jnp.int32),
         stage_episodes=jnp.where(advance, zero, episodes),
         streak=jnp.where(advance, zero, streak),

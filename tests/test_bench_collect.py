@@ -116,6 +116,10 @@ def test_while_body_ops_counts_the_scan_body_ops():
     widest = lambda ws: max(ws, key=lambda w: w["n_ops"])  # noqa: E731
     assert widest(one)["ops"].get("sort", 0) == 1 and widest(three)["ops"].get("sort", 0) == 3
     assert not {"parameter", "tuple", "get-tuple-element", "constant"} & set(widest(three)["ops"])
+    listed = widest(while_body_ops(scan_program(3), kernels=True))
+    assert len(listed["kernels"]) == listed["n_ops"]  # one row per counted kernel, in order
+    assert [k[1] for k in listed["kernels"]].count("sort") == 3
+    assert all("sort" in k[3] for k in listed["kernels"] if k[1] == "sort")  # the traced op it came from
     assert while_body_ops(jax.jit(jnp.sin).lower(jnp.ones(3)).compile().as_text()) == []
 
 

@@ -12,7 +12,8 @@ the evaluation's ``eval_max_steps`` means the step itself runs no loop.
 ``--deviceless TARGET`` compiles the update with XLA:GPU for the GPU that TARGET describes,
 on a machine without one (``jaxrl_hrc.bench.deviceless_mesh``; the CUDA plugin it needs is in
 ``scripts/bench/mountain_car.py``), and also prints the widest loop body's kernels: on a card,
-what one env step of the learner launches.
+what one env step of the learner launches. ``--list-kernels`` prints that body's kernels one
+per line, each with the traced op it came from (``op_name``), to see which part of a step they are.
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ from jaxrl_hrc.bench import CPU_ONLY_LOOPS, deviceless_mesh, loop_iterations, wh
 from jaxrl_hrc.config import load_config
 
 
-def variant_loops(variant, steps: int, target_config: str | None = None) -> dict:
+def variant_loops(variant, steps: int, target_config: str | None = None, kernels: bool = False) -> dict:
     """``loop_iterations`` of one update of ``variant`` at ``steps`` env steps per update, and
     the widest loop body's ops (``"widest_body"``) and the compile seconds, compiled for
     ``target_config``'s GPU if given."""
@@ -48,7 +49,7 @@ def variant_loops(variant, steps: int, target_config: str | None = None) -> dict
     compile_s = time.perf_counter() - t0
     out = loop_iterations(text, skip_op_names=CPU_ONLY_LOOPS)
     out["compile_s"] = round(compile_s, 1)
-    out["widest_body"] = max(while_body_ops(text), key=lambda w: w["n_ops"], default=None)
+    out["widest_body"] = max(while_body_ops(text, kernels), key=lambda w: w["n_ops"], default=None)
     return out
 
 
@@ -59,15 +60,20 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", nargs="*", help="only these variants (default: all)")
     ap.add_argument("--deviceless", metavar="TARGET_CONFIG", default=None,
                     help="compile for the GPU this XLA target config describes, without one")
+    ap.add_argument("--list-kernels", action="store_true",
+                    help="also print the widest loop body's kernels, one per line, with the traced op each came from")
     args = ap.parse_args(argv)
     cfg = load_config(args.config)
     for v in cfg.variants:
         if args.variants and v.name not in args.variants:
             continue
-        out = variant_loops(v, args.steps, args.deviceless)
+        out = variant_loops(v, args.steps, args.deviceless, args.list_kernels)
+        listed = (out["widest_body"] or {}).pop("kernels", [])
         print(f"{v.name}: {out['total']} loop iterations per update of {args.steps} steps; "
               + "; ".join(f"{n} = {nesting}" for nesting, n in out["loops"])
               + f"; widest loop body: {out['widest_body']}; compiled in {out['compile_s']} s", flush=True)
+        for name, opcode, shape, op_name in listed:
+            print(f"  {name:<44} {opcode:<8} {shape:<24} {op_name}")
     return 0
 
 
