@@ -26,7 +26,7 @@ PCA is fitted on the host when the trainer is built, once per variant (it fixes 
 """
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -118,7 +118,8 @@ class Transfer:
     def of(cls, **fields) -> "Transfer":
         return cls(jnp.stack([jnp.asarray(fields[f], jnp.int32) for f in _TRANSFER_FIELDS]))
 
-    def _replace(self, **fields) -> "Transfer":
+    def with_counts(self, **fields) -> "Transfer":
+        """A copy with the named counters set (``replace`` would set the whole vector)."""
         return Transfer.of(**{f: fields.get(f, getattr(self, f)) for f in _TRANSFER_FIELDS})
 
 

@@ -52,7 +52,8 @@ def test_frozen_stages_bit_identical(mc3d):
     stages = build_stages(_cfg(), env, [1, 2, 3], full=True)
     carry = tr.init(jax.random.PRNGKey(0), HP, params)
     w0 = jax.random.normal(jax.random.PRNGKey(1), carry.weights.shape, carry.weights.dtype)
-    carry = carry.replace(weights=w0, transfer=carry.transfer._replace(stage=jnp.int32(2)))
+    carry = carry.replace(weights=w0, transfer=carry.transfer.with_counts(stage=jnp.int32(2)))
+    assert carry.transfer.counts.shape == (5,) and int(carry.transfer.stage) == 2 and int(carry.transfer.streak) == 0
     out = jax.jit(lambda c: run_updates(tr, c, {**HP, "reuse_shift": 100.0}, params, 1))(carry)
     o = stages.offsets
     w0, w1 = np.asarray(w0), np.asarray(out.weights)
