@@ -71,19 +71,19 @@ def staged_linear_q(stages: Stages, weights, stage, shift) -> qlearning.LinearQ:
     return qlearning.LinearQ(phi, prior, 1.0 / stages.coders[0].n_active)
 
 
-def reuse_step(qf: qlearning.LinearQ, env, draws, weights, env_state, obs, hparams, env_params):
-    """``qlearning.learner_step`` (same draws, same update) that also returns Q(s_t, ·) before
-    and after the update, for the transfer rule. ``draws``: ``qlearning.ActionDraws`` or a key.
+def reuse_step(qf: qlearning.LinearQ, env, key, weights, env_state, obs, hparams, env_params):
+    """``qlearning.learner_step`` (same keys, same update) that also returns Q(s_t, ·) before
+    and after the update, for the transfer rule.
 
     After: the T active tiles of (s_t, a_t) each got step·δ and lie in distinct tiling
     blocks, and the reused stages are frozen, so only Q(s_t, a_t) moves, by T·step·δ. We
     add that instead of re-reading the table: a second read of the pre-update table
     would make XLA copy the whole table every step.
     """
+    k_act, k_env = jax.random.split(key)
     q_tm1, tiles_tm1 = qf(weights, obs)
-    d = draws if isinstance(draws, qlearning.ActionDraws) else qlearning.action_draws(draws, q_tm1.shape[-1])
-    action = qlearning.epsilon_greedy_drawn(d, q_tm1, hparams["epsilon"])
-    next_obs, env_state, reward, terminated, truncated, info = env.step(d.k_env, env_state, action, env_params)
+    action = qlearning.epsilon_greedy(k_act, q_tm1, hparams["epsilon"])
+    next_obs, env_state, reward, terminated, truncated, info = env.step(k_env, env_state, action, env_params)
     q_t, _ = qf(weights, info["final_obs"])  # bootstraps through truncation
     discount = hparams["gamma"] * (1.0 - terminated.astype(q_t.dtype))
     delta = qlearning.td_error(q_tm1, action, reward.astype(q_t.dtype), discount, q_t)
@@ -155,18 +155,6 @@ def transfer_step(t: Transfer, unchanged, done, n_stages: int, threshold, patien
     return new, fraction, advance
 
 
-def episode_stages(switch_episode, n_episodes, capacity: int):
-    """int32[capacity]: the stage each logged episode ran in, 0 past ``n_episodes``.
-
-    Stage k+1 began when ``switch_episode[k]`` episodes had finished (-1: never), so
-    episode e ran in the number of stages begun by then. Derived after the run, not
-    written every step: a per-step write is one more GPU kernel in the step loop.
-    """
-    e = jnp.arange(capacity)
-    begun = (switch_episode[None, :] >= 0) & (switch_episode[None, :] <= e[:, None])
-    return jnp.where(e < n_episodes, jnp.sum(begun, axis=1), 0).astype(jnp.int32)
-
-
 # ---- the Trainer -------------------------------------------------------------------
 @struct.dataclass
 class IDRRLCarry:
@@ -176,10 +164,10 @@ class IDRRLCarry:
     key: jax.Array
     log: EpisodeLog
     transfer: Transfer
-    episode_unchanged: jax.Array  # float[E], each logged episode's fraction of unchanged updates
-    # int32[S-1, 2]: env step at which stage k+1 began and episodes finished by then (-1: never).
-    # One array, one write per step; each episode's stage follows from it (``episode_stages``).
-    switches: jax.Array
+    episode_stage: jax.Array  # int32[E], stage each logged episode ran in
+    episode_unchanged: jax.Array  # float[E], its fraction of unchanged updates
+    switch_step: jax.Array  # int32[S-1], env step at which stage k+1 began (-1: never)
+    switch_episode: jax.Array  # int32[S-1], episodes finished by then
     eval_return: jax.Array  # [n_updates, n_eval_episodes]
     eval_step: jax.Array
     n_evals: jax.Array
@@ -225,19 +213,20 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         k_reset, key = jax.random.split(key)
         obs, env_state = train_env.reset(k_reset, env_params)
         first = jnp.arange(stages.n_features) < stages.offsets[1]
-        never = jnp.full((n_stages - 1, 2), -1, jnp.int32)
+        never = jnp.full((n_stages - 1,), -1, jnp.int32)
         return IDRRLCarry(
             weights=jnp.where(first, cfg["initial_weight"], 0.0).astype(dtype)[:, None].repeat(n_actions, 1),
             env_state=env_state, obs=obs, key=key, log=episode_log_init(cap, dtype), transfer=transfer_init(),
-            episode_unchanged=jnp.zeros((cap,), dtype), switches=never,
+            episode_stage=jnp.zeros((cap,), jnp.int32), episode_unchanged=jnp.zeros((cap,), dtype),
+            switch_step=never, switch_episode=never,
             eval_return=jnp.zeros((n_updates, n_eval), dtype),
             eval_step=jnp.zeros((n_updates,), jnp.int32), n_evals=jnp.zeros((), jnp.int32),
         )
 
-    def step(c: IDRRLCarry, d, hp, env_params):
+    def step(c: IDRRLCarry, k, hp, env_params):
         stage, shift = c.transfer.stage, hp["reuse_shift"]
         qf = staged_linear_q(stages, c.weights, stage, shift)
-        weights, env_state, obs, out, q_tm1, q_after = reuse_step(qf, train_env, d, c.weights, c.env_state,
+        weights, env_state, obs, out, q_tm1, q_after = reuse_step(qf, train_env, k, c.weights, c.env_state,
                                                                   c.obs, hp, env_params)
         before, after = jnp.argmax(q_tm1), jnp.argmax(q_after)
         done = out.terminated | out.truncated
@@ -245,20 +234,23 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         idx = jnp.where(done, c.log.count, cap)  # out of range: dropped
         log = episode_log_step(c.log, out.reward, done)
         sw = jnp.where(advanced, stage, n_stages)
-        switches = c.switches  # DRRL: nothing to record (a scatter into a size-0 array fails)
-        if n_stages > 1:
-            switches = switches.at[sw].set(jnp.stack([log.steps, log.count]), mode="drop")
+        if n_stages == 1:  # DRRL: nothing to record (a scatter into a size-0 array fails)
+            sw_step, sw_ep = c.switch_step, c.switch_episode
+        else:
+            sw_step = c.switch_step.at[sw].set(log.steps, mode="drop")
+            sw_ep = c.switch_episode.at[sw].set(log.count, mode="drop")
         return c.replace(
             weights=weights, env_state=env_state, obs=obs, log=log, transfer=transfer,
+            episode_stage=c.episode_stage.at[idx].set(stage, mode="drop"),
             episode_unchanged=c.episode_unchanged.at[idx].set(fraction.astype(c.episode_unchanged.dtype), mode="drop"),
-            switches=switches,
+            switch_step=sw_step, switch_episode=sw_ep,
         )
 
     def update(carry, hparams, env_params):
         hp = resolve_hparams(hparams)
         key, k_steps, k_eval = jax.random.split(carry.key, 3)  # as qlearning: same streams
-        carry = qlearning.scan_drawn(lambda c, d: step(c, d, hp, env_params), carry, k_steps,
-                                     cfg["steps_per_update"], n_actions)
+        keys = jax.random.split(k_steps, cfg["steps_per_update"])
+        carry = jax.lax.scan(lambda c, k: (step(c, k, hp, env_params), None), carry, keys)[0]
         i = carry.n_evals
         eval_return = carry.eval_return
         if n_eval:
@@ -274,10 +266,9 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         return dict(
             episode_return=carry.log.returns, episode_length=carry.log.lengths,
             episode_end_step=carry.log.end_step, n_episodes=carry.log.count, **evals,
-            episode_stage=episode_stages(carry.switches[:, 1], carry.log.count, cap),
-            episode_unchanged=carry.episode_unchanged,
-            stage=carry.transfer.stage, stage_switch_step=carry.switches[:, 0],
-            stage_switch_episode=carry.switches[:, 1], **diag,
+            episode_stage=carry.episode_stage, episode_unchanged=carry.episode_unchanged,
+            stage=carry.transfer.stage, stage_switch_step=carry.switch_step,
+            stage_switch_episode=carry.switch_episode, **diag,
         )
 
     return Trainer(init=init, update=update, metrics=metrics, n_updates=n_updates,

@@ -19,7 +19,7 @@ Choices (the papers leave them open):
 
 Reusable pieces (IDRRL substitutes its own feature map and a frozen prior Q):
 ``td_error`` (one transition, rlax style), ``q_values``, ``td_update``, ``LinearQ``
-(phi: obs -> tiles, optional prior: obs -> Q), ``learner_step``, ``scan_drawn`` and ``evaluate``.
+(phi: obs -> tiles, optional prior: obs -> Q), ``learner_step`` and ``evaluate``.
 """
 from __future__ import annotations
 
@@ -77,71 +77,18 @@ def td_update(weights, tiles, action, delta, step_size):
     return weights.at[tiles, action].add(jnp.asarray(step_size * delta, weights.dtype))
 
 
-def greedy_with_ties(noise, q):
-    """argmax of ``q`` [A], ties broken by the largest ``noise`` [A] (uniform draws)."""
-    return jnp.argmax(jnp.where(q == jnp.max(q), noise, -1.0)).astype(jnp.int32)
-
-
 def random_argmax(key, q):
     """argmax of ``q`` [A], ties broken uniformly at random."""
-    return greedy_with_ties(jax.random.uniform(key, q.shape), q)
-
-
-class ActionDraws(NamedTuple):
-    """Everything random in one learner step, drawn from its key ahead of the step.
-
-    The values are those ``epsilon_greedy`` and the env would draw from the same key, so
-    results do not change; drawn for a block of steps at once (``scan_drawn``), a GPU runs
-    no RNG kernel inside the step loop, whose small serial kernels bound it at few seeds.
-    """
-    explore_u: Any  # float, explore when < ε
-    random_action: Any  # int32, the exploring action
-    tie_noise: Any  # float[A], breaks greedy ties
-    k_env: Any  # the env step's key (AutoReset resets with it)
-
-
-def _act_draws(k_act, n_actions: int):
-    k_explore, k_random, k_tie = jax.random.split(k_act, 3)
-    return (jax.random.uniform(k_explore), jax.random.randint(k_random, (), 0, n_actions, jnp.int32),
-            jax.random.uniform(k_tie, (n_actions,)))
-
-
-def action_draws(key, n_actions: int) -> ActionDraws:
-    """The draws of one ``learner_step`` with ``key`` (its ε-greedy key, then the env's)."""
-    k_act, k_env = jax.random.split(key)
-    return ActionDraws(*_act_draws(k_act, n_actions), k_env)
-
-
-def epsilon_greedy_drawn(d: ActionDraws, q, epsilon):
-    """``epsilon_greedy`` from pre-drawn values."""
-    return jnp.where(d.explore_u < epsilon, d.random_action, greedy_with_ties(d.tie_noise, q))
+    noise = jax.random.uniform(key, q.shape)
+    return jnp.argmax(jnp.where(q == jnp.max(q), noise, -1.0)).astype(jnp.int32)
 
 
 def epsilon_greedy(key, q, epsilon):
     """With probability ε a uniform action, else the greedy one (random ties)."""
-    return epsilon_greedy_drawn(ActionDraws(*_act_draws(key, q.shape[-1]), None), q, epsilon)
-
-
-DRAW_BLOCK = 256  # steps whose draws are made at once: 256 x (16 + 4A) B per seed
-
-
-def draw_block(n_steps: int, block: int = DRAW_BLOCK) -> int:
-    """The largest divisor of ``n_steps`` not above ``block`` (so blocks tile the steps)."""
-    return max(b for b in range(1, min(block, n_steps) + 1) if n_steps % b == 0)
-
-
-def scan_drawn(body, carry, key, n_steps: int, n_actions: int, block: int = DRAW_BLOCK):
-    """``carry`` after ``body(carry, ActionDraws)`` for each of ``n_steps`` steps, step t's
-    draws made from ``jax.random.split(key, n_steps)[t]`` (so the same as drawing inside
-    ``learner_step``), a block of ``draw_block(n_steps, block)`` steps' draws at a time."""
-    keys = jax.random.split(key, n_steps)
-    b = draw_block(n_steps, block)
-
-    def run_block(c, block_keys):
-        draws = jax.vmap(lambda k: action_draws(k, n_actions))(block_keys)
-        return jax.lax.scan(lambda c_, d: (body(c_, d), None), c, draws)[0], None
-
-    return jax.lax.scan(run_block, carry, keys.reshape(n_steps // b, b, *keys.shape[1:]))[0]
+    k_explore, k_random, k_tie = jax.random.split(key, 3)
+    explore = jax.random.uniform(k_explore) < epsilon
+    random_action = jax.random.randint(k_random, (), 0, q.shape[-1], jnp.int32)
+    return jnp.where(explore, random_action, random_argmax(k_tie, q))
 
 
 class LinearQ(NamedTuple):
@@ -171,18 +118,16 @@ class StepOut(NamedTuple):
     td: Any
 
 
-def learner_step(qf: LinearQ, env, draws, weights, env_state, obs, hparams, env_params):
+def learner_step(qf: LinearQ, env, key, weights, env_state, obs, hparams, env_params):
     """One online Q-learning step: act ε-greedily, step ``env`` (AutoReset), update.
-
-    ``draws``: the step's ``ActionDraws``, or a key to draw them from (the same values).
 
     Returns ``(weights, env_state, next_obs, StepOut)``; ``next_obs`` is the first
     observation of a new episode when this step ended one.
     """
+    k_act, k_env = jax.random.split(key)
     q_tm1, tiles_tm1 = qf(weights, obs)
-    d = draws if isinstance(draws, ActionDraws) else action_draws(draws, q_tm1.shape[-1])
-    action = epsilon_greedy_drawn(d, q_tm1, hparams["epsilon"])
-    next_obs, env_state, reward, terminated, truncated, info = env.step(d.k_env, env_state, action, env_params)
+    action = epsilon_greedy(k_act, q_tm1, hparams["epsilon"])
+    next_obs, env_state, reward, terminated, truncated, info = env.step(k_env, env_state, action, env_params)
     q_t, _ = qf(weights, info["final_obs"])  # bootstraps through truncation
     discount = hparams["gamma"] * (1.0 - terminated.astype(q_t.dtype))
     delta = td_error(q_tm1, action, reward.astype(q_t.dtype), discount, q_t)
@@ -285,13 +230,15 @@ def make_trainer(static: dict, env) -> Trainer:
         hp = resolve_hparams(hparams)
         key, k_steps, k_eval = jax.random.split(carry.key, 3)
 
-        def body(c, d):
+        def body(c, k):
             weights, env_state, obs, log = c
-            weights, env_state, obs, out = learner_step(qf, train_env, d, weights, env_state, obs, hp, env_params)
-            return weights, env_state, obs, episode_log_step(log, out.reward, out.terminated | out.truncated)
+            weights, env_state, obs, out = learner_step(qf, train_env, k, weights, env_state, obs, hp, env_params)
+            log = episode_log_step(log, out.reward, out.terminated | out.truncated)
+            return (weights, env_state, obs, log), None
 
         c0 = (carry.weights, carry.env_state, carry.obs, carry.log)
-        weights, env_state, obs, log = scan_drawn(body, c0, k_steps, cfg["steps_per_update"], n_actions)
+        keys = jax.random.split(k_steps, cfg["steps_per_update"])
+        (weights, env_state, obs, log), _ = jax.lax.scan(body, c0, keys)
         i = carry.n_evals
         eval_return = carry.eval_return
         if n_eval:

@@ -180,14 +180,14 @@ def make_trainer(static: dict, env) -> Trainer:
         qf = q_function(carry)
         key, k_steps, k_eval = jax.random.split(carry.key, 3)
 
-        def body(c, d):
+        def body(c, k):
             weights, env_state, obs, log = c
-            weights, env_state, obs, out = qlearning.learner_step(qf, train_env, d, weights, env_state, obs, hp,
+            weights, env_state, obs, out = qlearning.learner_step(qf, train_env, k, weights, env_state, obs, hp,
                                                                   env_params)
-            return weights, env_state, obs, episode_log_step(log, out.reward, out.terminated | out.truncated)
+            return (weights, env_state, obs, episode_log_step(log, out.reward, out.terminated | out.truncated)), None
 
         c0 = (carry.weights, carry.env_state, carry.obs, carry.log)
-        weights, env_state, obs, log = qlearning.scan_drawn(body, c0, k_steps, cfg["steps_per_update"], n_actions)
+        (weights, env_state, obs, log), _ = jax.lax.scan(body, c0, jax.random.split(k_steps, cfg["steps_per_update"]))
         i, eval_return = carry.n_evals, carry.eval_return
         if n_eval:
             returns = qlearning.evaluate(qf, bare, k_eval, weights, env_params, n_eval, cfg["eval_max_steps"])

@@ -107,21 +107,6 @@ def test_transfer_rule_scripted():
     assert list(np.flatnonzero(adv)) == [39, 79]
 
 
-def test_episode_stages_from_the_switch_record():
-    # stage 1 began after 3 finished episodes, stage 2 after 7, stage 3 never; 9 logged
-    got = idrrl.episode_stages(jnp.array([3, 7, -1]), 9, 12)
-    assert got.dtype == jnp.int32 and list(np.asarray(got)) == [0, 0, 0, 1, 1, 1, 1, 2, 2, 0, 0, 0]
-    assert list(np.asarray(idrrl.episode_stages(jnp.zeros((0,), jnp.int32), 2, 3))) == [0, 0, 0]  # DRRL
-    # against the transfer rule: the stage each scripted episode ran in, from the switches alone
-    un, dn = _episodes([0.5, 1.0, 1.0, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0])
-    stage, adv = _scripted(un, dn)
-    ends = np.flatnonzero(dn)
-    ran_in = list((stage - adv)[ends])  # the stage before each episode's last update
-    assert ran_in == [0, 0, 0, 1, 1, 1, 2, 2, 2]
-    switch_episode = np.cumsum(dn)[np.flatnonzero(adv)]  # episodes finished at each switch
-    assert list(np.asarray(idrrl.episode_stages(jnp.asarray(switch_episode), len(ends), 11))) == ran_in + [0, 0]
-
-
 def test_drrl_feature_map(mc3d):
     env, _ = mc3d
     base = {k: v for k, v in _cfg().items() if k in idrrl_drrl.STATIC_SCHEMA}

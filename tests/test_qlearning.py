@@ -124,34 +124,6 @@ def test_epsilon_greedy_and_random_ties():
     np.testing.assert_allclose(np.bincount(acts, minlength=4) / len(acts), [0.1, 0.4, 0.4, 0.1], atol=0.03)
 
 
-def test_scan_drawn_equals_drawing_inside_each_step():
-    """Pre-drawn blocks (``scan_drawn``) give the values a plain scan drawing inside
-    ``learner_step`` would, bit for bit, for any block that divides the steps."""
-    coder = TileCoder([0.0], [float(N)], N, 2)
-    qf = ql.LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
-    env = envs_mjx.AutoReset(Chain())
-    hp = ql.resolve_hparams(dict(alpha=0.3, gamma=GAMMA, epsilon=0.5))
-    w0 = jnp.zeros((coder.n_features, 2))
-    c0 = (w0, ChainState(jnp.int32(0), jnp.int32(0)), jnp.array([0.5], jnp.float32))
-
-    def body(c, d):
-        return ql.learner_step(qf, env, d, *c, hp, ChainParams())[:3]
-
-    key, n = jax.random.PRNGKey(4), 12
-    plain = jax.lax.scan(lambda c, k: (body(c, k), None), c0, jax.random.split(key, n))[0]
-    assert [ql.draw_block(n, b) for b in (5, 12, 256, 1)] == [4, 12, 12, 1] and ql.draw_block(13, 5) == 1
-    for block in (1, 5, 256):
-        drawn = ql.scan_drawn(body, c0, key, n, 2, block=block)
-        for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(drawn)):
-            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
-    assert np.count_nonzero(np.asarray(plain[0])) > 0  # the steps did update the table
-    # one step's draws are epsilon_greedy's: its key is the first half of the step key
-    q = jnp.array([0.0, 1.0, 1.0, -2.0])
-    for k in jax.random.split(jax.random.PRNGKey(2), 50):
-        d = ql.action_draws(k, 4)
-        assert int(ql.epsilon_greedy_drawn(d, q, 0.4)) == int(ql.epsilon_greedy(jax.random.split(k)[0], q, 0.4))
-
-
 def test_chain_converges_to_closed_form_q(chain_run):
     """One tile per state (T=1, N tiles): Q-learning's fixed point is Q* exactly; the
     4-step limit is shorter than the chain, so this also checks truncation bootstraps."""
