@@ -159,6 +159,8 @@ def test_a_qlearning_update_runs_one_loop_iteration_per_step_plus_the_evaluation
         got = config_loop_iterations.variant_loops(q, steps)
         assert got["total"] == steps + 500, got
         assert sorted(n for _, n in got["loops"]) == sorted([steps, 500])
+    vmapped = config_loop_iterations.variant_loops(q, 7, seeds=3)  # as a sweep runs it: the same loops
+    assert vmapped["total"] == 7 + 500 and vmapped["widest_body"]["n_ops"] >= 1, vmapped
 
 
 def test_figure_set_entry_reports_its_wall_time_and_where_runs_ran(tmp_path):

@@ -14,6 +14,7 @@ on a machine without one (``jaxrl_hrc.bench.deviceless_mesh``; the CUDA plugin i
 ``scripts/bench/mountain_car.py``), and also prints the widest loop body's kernels: on a card,
 what one env step of the learner launches. ``--list-kernels`` prints that body's kernels one
 per line, each with the traced op it came from (``op_name``), to see which part of a step they are.
+``--seeds N`` compiles the update vmapped over N seeds, the program a sweep of N seeds runs.
 """
 from __future__ import annotations
 
@@ -29,23 +30,30 @@ from jaxrl_hrc.bench import CPU_ONLY_LOOPS, deviceless_mesh, loop_iterations, wh
 from jaxrl_hrc.config import load_config
 
 
-def variant_loops(variant, steps: int, target_config: str | None = None, kernels: bool = False) -> dict:
+def variant_loops(variant, steps: int, target_config: str | None = None, kernels: bool = False,
+                  seeds: int = 1) -> dict:
     """``loop_iterations`` of one update of ``variant`` at ``steps`` env steps per update, and
     the widest loop body's ops (``"widest_body"``) and the compile seconds, compiled for
-    ``target_config``'s GPU if given."""
+    ``target_config``'s GPU if given; ``seeds`` > 1 compiles the update vmapped over that many
+    seeds, as a sweep runs it (the kernels can differ from one seed's)."""
     env, params = envs_mjx.make(variant.env_name, **variant.env_static)
     params = params.replace(**variant.env_params)
     static = dict(variant.static, total_steps=steps, steps_per_update=steps)
     trainer = get_algorithm(variant.algo).make_trainer(static, env)
     hp = {k: jnp.asarray(v) for k, v in variant.hparams.items()}
-    carry = jax.eval_shape(lambda k: trainer.init(k, hp, params), jax.random.PRNGKey(0))
+    update = lambda c: trainer.update(c, hp, params)  # noqa: E731
+    init = lambda k: trainer.init(k, hp, params)  # noqa: E731
+    if seeds > 1:
+        update, init = jax.vmap(update), jax.vmap(init)
+    key = jax.random.split(jax.random.PRNGKey(0), seeds) if seeds > 1 else jax.random.PRNGKey(0)
+    carry = jax.eval_shape(init, key)
     if target_config:
         from jax.sharding import NamedSharding, PartitionSpec
 
         on = NamedSharding(deviceless_mesh(target_config, "d"), PartitionSpec())
         carry = jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=on), carry)
     t0 = time.perf_counter()
-    text = jax.jit(lambda c: trainer.update(c, hp, params)).lower(carry).compile().as_text()
+    text = jax.jit(update).lower(carry).compile().as_text()
     compile_s = time.perf_counter() - t0
     out = loop_iterations(text, skip_op_names=CPU_ONLY_LOOPS)
     out["compile_s"] = round(compile_s, 1)
@@ -58,6 +66,7 @@ def main(argv=None) -> int:
     ap.add_argument("config")
     ap.add_argument("--steps", type=int, default=100, help="env steps per compiled update")
     ap.add_argument("--variants", nargs="*", help="only these variants (default: all)")
+    ap.add_argument("--seeds", type=int, default=1, help="compile the update vmapped over this many seeds")
     ap.add_argument("--deviceless", metavar="TARGET_CONFIG", default=None,
                     help="compile for the GPU this XLA target config describes, without one")
     ap.add_argument("--list-kernels", action="store_true",
@@ -67,7 +76,7 @@ def main(argv=None) -> int:
     for v in cfg.variants:
         if args.variants and v.name not in args.variants:
             continue
-        out = variant_loops(v, args.steps, args.deviceless, args.list_kernels)
+        out = variant_loops(v, args.steps, args.deviceless, args.list_kernels, args.seeds)
         listed = (out["widest_body"] or {}).pop("kernels", [])
         print(f"{v.name}: {out['total']} loop iterations per update of {args.steps} steps; "
               + "; ".join(f"{n} = {nesting}" for nesting, n in out["loops"])
