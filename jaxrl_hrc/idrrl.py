@@ -99,8 +99,9 @@ _TRANSFER_FIELDS = ("stage", "stage_episodes", "streak", "ep_updates", "ep_uncha
 
 @struct.dataclass
 class Transfer:
-    """The transfer rule's counters, held as one int32[5] vector: five scalar loop-carried
-    values each cost their own tiny GPU kernel per env step; one vector is updated by one.
+    """The transfer rule's counters, held as one int32[5] vector updated by one op: five scalar
+    loop-carried values compiled (XLA:GPU, for an H100) to a tiny kernel each per env step,
+    Swimmer3 IDRRL's step 44 -> 39 kernels; its time on a card has not been measured.
 
     ``stage`` current stage; ``stage_episodes`` episodes finished in it; ``streak`` consecutive
     converged episodes; ``ep_updates`` updates in the running episode; ``ep_unchanged`` of

@@ -130,12 +130,10 @@ def collect(raw: Path, old: dict) -> list[dict]:
         same_card = swu and swu["device"] == sw["device"]
         # run_all writes both files in one call; a swimmer_unrolled.json of another date is another run
         same_run = same_card and swu.get("date") == sw.get("date")
-        src = sw
-        if same_card:
-            best_u, best_s = _best(swu["results"], "jax_coulom", n_links=6), _best(sw["results"], "jax_coulom", n_links=6)
-            if best_u and (not best_s or best_u["steps_per_s"] > best_s["steps_per_s"]):
-                src = swu
-        ours = _best(src["results"], "jax_coulom", n_links=6)
+        src, ours = sw, _best(sw["results"], "jax_coulom", n_links=6)
+        best_u = same_card and _best(swu["results"], "jax_coulom", n_links=6)
+        if best_u and (not ours or best_u["steps_per_s"] > ours["steps_per_s"]):
+            src, ours = swu, best_u
         peer = _best(sw["results"], "mjx_capsule")
         # a peer's figure counts only if measured in the same run as ours (issue 10); else it is named in the notes
         apart = src is swu and not same_run and peer
