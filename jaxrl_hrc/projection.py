@@ -36,8 +36,15 @@ def fit_pca(x, scale: bool = False) -> PCA:
 
 
 def project(pca: PCA, x, d: int):
-    """Coordinates of ``x`` [..., n] on the first ``d`` (static) principal components."""
-    return ((x - pca.mean) / pca.scale) @ pca.components[:d].T
+    """Coordinates of ``x`` [..., n] on the first ``d`` (static) principal components.
+
+    A broadcast multiply-sum, not a matmul: an f32 ``dot`` may run as TF32 on recent NVIDIA
+    GPUs (JAX's default precision: inputs rounded to a 10-bit mantissa), which would move
+    states across tile boundaries on the card but not on the CPU; and at the learner's sizes
+    ([seeds, n] by [n, d]) the product fuses into its neighbours instead of launching a GEMM.
+    """
+    z = (x - pca.mean) / pca.scale
+    return jnp.sum(z[..., None, :] * pca.components[:d], axis=-1)
 
 
 def demo_range(pca: PCA, demos, d: int, margin: float = 0.05):
