@@ -38,6 +38,12 @@ class Environment(abc.ABC):
     def action_space(self, params):
         """An ``envs_mjx.spaces`` space."""
 
+    def for_evaluation(self) -> "Environment":
+        """The env to run evaluation episodes with: the same dynamics, possibly in a form
+        that compiles faster (evaluations are a small share of a run's steps, but their loop
+        is compiled in full beside the learner's). Default: this env."""
+        return self
+
     def reset(self, key, params):
         return self.reset_env(key, params)
 

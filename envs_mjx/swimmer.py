@@ -50,6 +50,9 @@ step for a Swimmer6 at batch 20, compiled in 4 s instead of unrolled's 50 s; on 
 as gauss); docs/benchmarks.md. The env default ``"auto"`` picks gauss on a CPU and unrolled
 elsewhere when the program is compiled (``jax.lax.platform_dependent``): on an H100 (session 42)
 unrolled ran Swimmer6 1.07x as fast as scalar at batch 65,536 and 2.5x at 20 (6.5x / 3.4x gauss).
+``"auto_scalar"`` picks gauss on a CPU and scalar elsewhere: ``for_evaluation``'s form of "auto"
+(evaluations are a few percent of a run's steps, but an unrolled evaluation loop doubles the
+compile).
 
 Env (seed 000 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, …, θ_n, θ̇_n) plus G's
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
@@ -76,7 +79,10 @@ from envs_mjx.core import Environment
 from envs_mjx.wrappers import DiscreteTorques
 
 
-SOLVERS = ("auto", "lu", "gauss", "unrolled", "scalar")
+SOLVERS = ("auto", "lu", "gauss", "unrolled", "scalar", "auto_scalar")
+# for_evaluation's solver for each training solver: the substeps rolled into a loop where they
+# were unrolled (compiles in a fraction of the time; the same per-component arithmetic)
+_EVAL_SOLVER = {"auto": "auto_scalar", "unrolled": "scalar"}
 
 
 @struct.dataclass
@@ -291,15 +297,24 @@ class Swimmer(Environment):
         u = jnp.clip(jnp.asarray(action, dtype), -params.max_torque, params.max_torque)
         h = jnp.asarray(params.dt, dtype) / self.n_substeps
         args = (state.pos, state.x, u, params, h)
-        if self.solver == "auto":  # chosen when the program is compiled, for its platform
+        if self.solver in ("auto", "auto_scalar"):  # chosen when the program is compiled, for its platform
             pos, x, reward = jax.lax.platform_dependent(
-                *args, cpu=functools.partial(self._substeps_arrays, solver="gauss"), default=functools.partial(self._substeps_scalar, unroll=True))
+                *args, cpu=functools.partial(self._substeps_arrays, solver="gauss"),
+                default=functools.partial(self._substeps_scalar, unroll=self.solver == "auto"))
         elif self.solver in ("unrolled", "scalar"):
             pos, x, reward = self._substeps_scalar(*args, unroll=self.solver == "unrolled")
         else:
             pos, x, reward = self._substeps_arrays(*args, solver=self.solver)
         state = state.replace(pos=pos, x=x)
         return self._obs(state), state, reward, jnp.zeros((), bool), {}
+
+    def for_evaluation(self) -> "Swimmer":
+        """The same swimmer with its substeps in a loop where they were unrolled ("auto" ->
+        "auto_scalar", "unrolled" -> "scalar"; on a CPU both autos are gauss, so unchanged).
+        A Swimmer3 IDRRL update of 20 seeds, compiled for an H100 on the dev CPU, takes 57 s
+        with an unrolled evaluation and 35 s with this one (docs/benchmarks.md, session 45)."""
+        solver = _EVAL_SOLVER.get(self.solver)
+        return self if solver is None else Swimmer(self.n_links, self.obs, self.n_substeps, solver)
 
     def _substeps_arrays(self, pos, x, u, params, h, solver):
         """``step_env``'s ``n_substeps`` explicit Euler steps on the state arrays ("lu", "gauss").

@@ -25,6 +25,11 @@ class AutoReset:
     def __getattr__(self, name):
         return getattr(self.env, name)
 
+    def for_evaluation(self):
+        """This wrapper around the inner env's evaluation form (``__getattr__`` would drop it)."""
+        inner = self.env.for_evaluation()
+        return self if inner is self.env else AutoReset(inner)
+
     def reset(self, key, params):
         return self.env.reset(key, params)
 
@@ -58,6 +63,11 @@ class DiscreteTorques:
 
     def __getattr__(self, name):
         return getattr(self.env, name)
+
+    def for_evaluation(self):
+        """This wrapper (same levels) around the inner env's evaluation form."""
+        inner = self.env.for_evaluation()
+        return self if inner is self.env else DiscreteTorques(inner, self.levels)
 
     def decode(self, action):
         """Continuous action vector for discrete ``action``."""

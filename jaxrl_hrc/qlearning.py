@@ -139,8 +139,10 @@ def evaluate(qf: LinearQ, env, key, weights, env_params, n_episodes: int, max_st
     """Returns float[n_episodes] of the greedy policy (random ties), ``max_steps`` cap.
 
     ``env`` is the bare env (no AutoReset); each episode is a fixed-length scan whose
-    rewards are masked after the episode ends, episodes in parallel (vmap).
+    rewards are masked after the episode ends, episodes in parallel (vmap). The episodes run
+    in ``env.for_evaluation()``, the env's form that compiles faster (same dynamics).
     """
+    env = env.for_evaluation() if hasattr(env, "for_evaluation") else env
 
     def episode(k):
         k_reset, k_run = jax.random.split(k)

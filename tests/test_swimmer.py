@@ -313,6 +313,52 @@ def test_solvers_step_alike_and_auto_is_gauss_on_cpu():
         Swimmer(n, solver="cholesky")
 
 
+def test_evaluation_form_rolls_unrolled_substeps_and_keeps_the_cpu_result(monkeypatch):
+    from envs_mjx.wrappers import AutoReset, DiscreteTorques
+    from jaxrl_hrc import qlearning
+
+    assert Swimmer(3).for_evaluation().solver == "auto_scalar"
+    assert Swimmer(3, solver="unrolled").for_evaluation().solver == "scalar"
+    for solver in ("gauss", "lu", "scalar", "auto_scalar"):
+        env = Swimmer(3, solver=solver)
+        assert env.for_evaluation() is env
+    ev = Swimmer(6, obs="full", n_substeps=4).for_evaluation()
+    assert (ev.n_links, ev.obs, ev.n_substeps) == (6, "full", 4)
+    # wrappers keep themselves (and their levels) around the inner env's evaluation form
+    disc = envs_mjx.make("Swimmer3", actions="discrete", levels=(-2.0, 2.0))[0]
+    d_ev = disc.for_evaluation()
+    assert isinstance(d_ev, DiscreteTorques) and d_ev.levels == (-2.0, 2.0) and d_ev.env.solver == "auto_scalar"
+    auto = AutoReset(disc).for_evaluation()
+    assert isinstance(auto, AutoReset) and auto.env.env.solver == "auto_scalar"
+    mc = envs_mjx.make("MountainCar3D")[0]
+    assert mc.for_evaluation() is mc and AutoReset(mc).for_evaluation().env is mc
+    # "auto_scalar" traces the scalar form in a loop for the GPU and gauss for a CPU ...
+    rng = np.random.default_rng(2)
+    x0 = jnp.asarray(random_states(rng, 3, 4, vel=1.0), jnp.float32)
+    states = jax.vmap(lambda x: swimmer.SwimmerState(jnp.zeros(2), x, jnp.zeros((), jnp.int32)))(x0)
+    u = jnp.asarray(rng.uniform(-3, 3, (4, 2)), jnp.float32)
+    one = jax.tree.map(lambda v: v[0], states)
+    jaxpr = lambda s: str(jax.make_jaxpr(Swimmer(3, solver=s).step_env)(None, one, u[0], P))  # noqa: E731
+    loops = {s: jaxpr(s).count("scan[") + jaxpr(s).count("while[") for s in ("auto", "auto_scalar", "gauss")}
+    assert loops["auto_scalar"] == loops["auto"] + 1 == loops["gauss"] + 1  # gauss's fori_loop, + scalar's
+    # ... so on a CPU its steps, and a greedy evaluation through it, equal gauss's bit for bit
+    step = {s: jax.jit(jax.vmap(Swimmer(3, solver=s).step_env, (None, 0, 0, None)))(None, states, u, P)[1].x
+            for s in ("gauss", "auto_scalar")}
+    np.testing.assert_array_equal(step["auto_scalar"], step["gauss"])
+    cfg = qlearning.resolve_static(dict(n_tilings=4, tiles_per_dim=4, table_size=4096, low=[-3.2, -4.0] * 3,
+                                        high=[3.2, 4.0] * 3, total_steps=10, steps_per_update=10))
+    coder = qlearning.make_tile_coder(cfg, Swimmer(3))
+    qf = qlearning.LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
+    w = jnp.asarray(rng.normal(size=(coder.n_features, 9)), jnp.float32)
+    env, params = envs_mjx.make("Swimmer3", actions="discrete")
+    run = jax.jit(lambda k: qlearning.evaluate(qf, env, k, w, params, 3, 30))
+    new = np.asarray(run(jax.random.PRNGKey(1)))
+    monkeypatch.setattr(Swimmer, "for_evaluation", lambda self: self)  # evaluate in the training form
+    old = np.asarray(jax.jit(lambda k: qlearning.evaluate(qf, env, k, w, params, 3, 30))(jax.random.PRNGKey(1)))
+    np.testing.assert_array_equal(new, old)
+    assert new.shape == (3,) and np.all(new != 0)
+
+
 def test_step_semantics_and_spaces():
     env, params = envs_mjx.make("Swimmer3", actions="discrete")
     assert params.max_steps == 1000
