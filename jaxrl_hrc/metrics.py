@@ -11,7 +11,7 @@ def _pearson(a, b):
     b = b - b.mean(0)
     sa = jnp.sqrt(jnp.mean(a**2, 0))
     sb = jnp.sqrt(jnp.mean(b**2, 0))
-    cov = b.T @ a / a.shape[0]
+    cov = jnp.matmul(b.T, a, precision="highest") / a.shape[0]  # full f32 on GPUs too (not TF32)
     denom = sb[:, None] * sa[None, :]
     # a constant component carries no information: correlation 0, not NaN
     return jnp.where(denom > 0, cov / jnp.where(denom > 0, denom, 1.0), 0.0)
@@ -40,7 +40,7 @@ def knn_mse(embedding, states, k: int = 5, block: int = 1024):
     def one_block(start):
         idx = start + jnp.arange(block)
         rows = emb[jnp.minimum(idx, n - 1)]
-        d2 = jnp.sum(rows**2, 1)[:, None] + sq[None, :] - 2 * rows @ emb.T
+        d2 = jnp.sum(rows**2, 1)[:, None] + sq[None, :] - 2 * jnp.matmul(rows, emb.T, precision="highest")
         d2 = d2.at[jnp.arange(block), jnp.minimum(idx, n - 1)].set(jnp.inf)  # exclude self
         _, nn = jax.lax.top_k(-d2, k)
         err = jnp.sum((st[jnp.minimum(idx, n - 1)][:, None, :] - st[nn]) ** 2, -1).mean(1)

@@ -40,7 +40,10 @@ class KMeansResult:
 
 def sq_distances(x, centroids):
     """Squared Euclidean distances float[M, N] between ``x`` [M, k] and ``centroids`` [N, k]."""
-    d2 = jnp.sum(x**2, -1)[:, None] - 2.0 * x @ centroids.T + jnp.sum(centroids**2, -1)[None, :]
+    # full float32 on GPUs too (JAX's default f32 matmul precision there is TF32, which would
+    # move points between centroids near a boundary); on a CPU the same as the default
+    cross = jnp.matmul(x, centroids.T, precision="highest")
+    d2 = jnp.sum(x**2, -1)[:, None] - 2.0 * cross + jnp.sum(centroids**2, -1)[None, :]
     return jnp.maximum(d2, 0.0)  # the expansion can go slightly negative in float32
 
 
@@ -90,7 +93,7 @@ def lloyd_step(x, centroids):
     d2 = sq_distances(x, centroids)
     one_hot = jax.nn.one_hot(jnp.argmin(d2, axis=-1), centroids.shape[0], dtype=x.dtype)  # [M, N]
     counts = one_hot.sum(0)
-    new = jnp.where(counts[:, None] > 0, (one_hot.T @ x) / jnp.maximum(counts, 1)[:, None], centroids)
+    new = jnp.where(counts[:, None] > 0, jnp.matmul(one_hot.T, x, precision="highest") / jnp.maximum(counts, 1)[:, None], centroids)
     return new, jnp.mean(jnp.min(d2, axis=-1))
 
 
