@@ -288,7 +288,9 @@ class Swimmer(Environment):
         dtype = jnp.zeros(()).dtype
         n = self.n_links
         th = jax.random.uniform(key, (n,), dtype, -params.init_angle, params.init_angle)
-        x = jnp.zeros((2 * n + 2,), dtype).at[2::2].set(th)
+        # (0, 0, θ_1, 0, …, θ_n, 0) interleaved by a stack, not a scatter: AutoReset builds the
+        # reset state every step, and on a GPU a scatter is a kernel of its own
+        x = jnp.concatenate([jnp.zeros((2,), dtype), jnp.stack([th, jnp.zeros_like(th)], axis=-1).reshape(-1)])
         state = SwimmerState(pos=jnp.zeros((2,), dtype), x=x, time=jnp.zeros((), jnp.int32))
         return self._obs(state), state
 
