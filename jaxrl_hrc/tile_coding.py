@@ -171,18 +171,22 @@ class TileCoder:
         group = self.groups[gi]
         size = self.slots_per_block[gi]
         T = self.n_tilings
-        block = jax.lax.broadcasted_iota(jnp.int32, coords[0].shape, coords[0].ndim - 1)
+        # the tiling index t runs along the last axis; everything that depends on t alone is a
+        # NumPy constant: traced from an iota it is recomputed at every step inside a loop (XLA
+        # does not hoist it), a few kernels of its own per step on a GPU
+        block = np.arange(T, dtype=np.int64)
         if self.hashed:
-            seeds = (gi * T + block).astype(jnp.uint32)
+            seeds = (gi * T + block).astype(np.uint32)
             local = (murmur3_32_words([c.astype(jnp.uint32) for c in coords], seeds) % jnp.uint32(size))
             local = local.astype(jnp.int32)
         else:
-            local, stride = jnp.zeros_like(block), 1
+            local, stride = jnp.zeros(jnp.shape(coords[0]), jnp.int32), 1
             for j, (i, c) in enumerate(zip(group, coords)):  # mixed radix, first dim fastest
-                local = local + (c - (block * (2 * j + 1)) // T) * stride  # d = c - k_{t,i}
+                k = ((block * (2 * j + 1)) // T).astype(np.int32)  # k_{t,i}: d = c - k_{t,i}
+                local = local + (c - k) * stride
                 stride *= self.tiles_per_dim[i] + 1
         start = T * sum(self.slots_per_block[:gi])
-        return start + block * size + local
+        return local + (start + block * size).astype(np.int32)
 
 
 def TileCoder1D(low, high, tiles_per_dim, n_tilings, table_size=None, max_dense=2**22):
