@@ -163,18 +163,23 @@ class TileCoder:
             f = (jnp.clip(jnp.asarray(x, dtype), lo, hi) - lo) / (hi - lo) * np.asarray(self.tiles_per_dim[i], dtype)
             q = jnp.floor(f * np.asarray(T, dtype)).astype(jnp.int32)  # floor(f_i T)
             coords.append((q[..., None] + t * (2 * j + 1)) // T)
-        return self._tile_index(coords, gi)
+        return self._tile_index(coords, gi, in_kernel=True)
 
-    def _tile_index(self, coords, gi: int):
+    def _tile_index(self, coords, gi: int, in_kernel: bool = False):
         """Flat table indices int32[..., T] of group ``gi`` from its coordinates (one
-        int32[..., T] per variable of the group): hashed or dense, plus the group's offset."""
+        int32[..., T] per variable of the group): hashed or dense, plus the group's offset.
+
+        The tiling index t runs along the last axis. Everything that depends on t alone is a
+        NumPy constant: traced from an iota it is recomputed at every step inside a loop (XLA
+        does not hoist it), a few kernels of its own per step on a GPU. ``in_kernel``: t from
+        an iota instead, since a Pallas kernel cannot capture array constants."""
         group = self.groups[gi]
         size = self.slots_per_block[gi]
         T = self.n_tilings
-        # the tiling index t runs along the last axis; everything that depends on t alone is a
-        # NumPy constant: traced from an iota it is recomputed at every step inside a loop (XLA
-        # does not hoist it), a few kernels of its own per step on a GPU
-        block = np.arange(T, dtype=np.int64)
+        if in_kernel:
+            block = jax.lax.broadcasted_iota(jnp.int32, jnp.shape(coords[0]), len(jnp.shape(coords[0])) - 1)
+        else:
+            block = np.arange(T, dtype=np.int64)
         if self.hashed:
             seeds = (gi * T + block).astype(np.uint32)
             local = (murmur3_32_words([c.astype(jnp.uint32) for c in coords], seeds) % jnp.uint32(size))
