@@ -313,8 +313,8 @@ class Swimmer(Environment):
     def for_evaluation(self) -> "Swimmer":
         """The same swimmer with its substeps in a loop where they were unrolled ("auto" ->
         "auto_scalar", "unrolled" -> "scalar"; on a CPU both autos are gauss, so unchanged).
-        A Swimmer3 IDRRL update of 20 seeds, compiled for an H100 on the dev CPU, takes 57 s
-        with an unrolled evaluation and 35 s with this one (docs/benchmarks.md, session 45)."""
+        A Swimmer3 IDRRL update of 20 seeds, compiled for an H100 on the dev CPU, took 57-73 s
+        with an unrolled evaluation and 33-36 s with this one (docs/benchmarks.md, session 45)."""
         solver = _EVAL_SOLVER.get(self.solver)
         return self if solver is None else Swimmer(self.n_links, self.obs, self.n_substeps, solver)
 
