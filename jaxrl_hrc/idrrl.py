@@ -165,10 +165,7 @@ class IDRRLCarry:
     key: jax.Array
     log: EpisodeLog
     transfer: Transfer
-    episode_stage: jax.Array  # int32[E], stage each logged episode ran in
-    episode_unchanged: jax.Array  # float[E], its fraction of unchanged updates
-    switch_step: jax.Array  # int32[S-1], env step at which stage k+1 began (-1: never)
-    switch_episode: jax.Array  # int32[S-1], episodes finished by then
+    switch: jax.Array  # int32[S-1, 2]: env step at which stage k+1 began and episodes finished by then (-1: never)
     eval_return: jax.Array  # [n_updates, n_eval_episodes]
     eval_step: jax.Array
     n_evals: jax.Array
@@ -214,12 +211,12 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         k_reset, key = jax.random.split(key)
         obs, env_state = train_env.reset(k_reset, env_params)
         first = jnp.arange(stages.n_features) < stages.offsets[1]
-        never = jnp.full((n_stages - 1,), -1, jnp.int32)
+        never = jnp.full((n_stages - 1, 2), -1, jnp.int32)
         return IDRRLCarry(
             weights=jnp.where(first, cfg["initial_weight"], 0.0).astype(dtype)[:, None].repeat(n_actions, 1),
-            env_state=env_state, obs=obs, key=key, log=episode_log_init(cap, dtype), transfer=transfer_init(),
-            episode_stage=jnp.zeros((cap,), jnp.int32), episode_unchanged=jnp.zeros((cap,), dtype),
-            switch_step=never, switch_episode=never,
+            env_state=env_state, obs=obs, key=key, transfer=transfer_init(),
+            # the log's extra columns: the episode's stage and its fraction of unchanged updates
+            log=episode_log_init(cap, dtype, n_extra=2), switch=never,
             eval_return=jnp.zeros((n_updates, n_eval), dtype),
             eval_step=jnp.zeros((n_updates,), jnp.int32), n_evals=jnp.zeros((), jnp.int32),
         )
@@ -232,20 +229,12 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         before, after = jnp.argmax(q_tm1), jnp.argmax(q_after)
         done = out.terminated | out.truncated
         transfer, fraction, advanced = transfer_step(c.transfer, before == after, done, **rule)
-        idx = jnp.where(done, c.log.count, cap)  # out of range: dropped
-        log = episode_log_step(c.log, out.reward, done)
-        sw = jnp.where(advanced, stage, n_stages)
-        if n_stages == 1:  # DRRL: nothing to record (a scatter into a size-0 array fails)
-            sw_step, sw_ep = c.switch_step, c.switch_episode
-        else:
-            sw_step = c.switch_step.at[sw].set(log.steps, mode="drop")
-            sw_ep = c.switch_episode.at[sw].set(log.count, mode="drop")
-        return c.replace(
-            weights=weights, env_state=env_state, obs=obs, log=log, transfer=transfer,
-            episode_stage=c.episode_stage.at[idx].set(stage, mode="drop"),
-            episode_unchanged=c.episode_unchanged.at[idx].set(fraction.astype(c.episode_unchanged.dtype), mode="drop"),
-            switch_step=sw_step, switch_episode=sw_ep,
-        )
+        log = episode_log_step(c.log, out.reward, done, extra=(stage, fraction.astype(c.log.running_return.dtype)))
+        switch = c.switch
+        if n_stages > 1:  # DRRL has nothing to record (a scatter into a size-0 array fails)
+            sw = jnp.where(advanced, stage, n_stages)  # out of range: dropped
+            switch = switch.at[sw].set(jnp.stack([log.steps, log.count]), mode="drop")
+        return c.replace(weights=weights, env_state=env_state, obs=obs, log=log, transfer=transfer, switch=switch)
 
     def update(carry, hparams, env_params):
         hp = resolve_hparams(hparams)
@@ -267,9 +256,9 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         return dict(
             episode_return=carry.log.returns, episode_length=carry.log.lengths,
             episode_end_step=carry.log.end_step, n_episodes=carry.log.count, **evals,
-            episode_stage=carry.episode_stage, episode_unchanged=carry.episode_unchanged,
-            stage=carry.transfer.stage, stage_switch_step=carry.switch_step,
-            stage_switch_episode=carry.switch_episode, **diag,
+            episode_stage=carry.log.extra(0, jnp.int32), episode_unchanged=carry.log.extra(1, carry.log.running_return.dtype),
+            stage=carry.transfer.stage, stage_switch_step=carry.switch[..., 0],
+            stage_switch_episode=carry.switch[..., 1], **diag,
         )
 
     return Trainer(init=init, update=update, metrics=metrics, n_updates=n_updates,

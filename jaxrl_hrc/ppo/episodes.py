@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from jaxrl_hrc.episode_log import EpisodeLog, episode_log_init
+from jaxrl_hrc.episode_log import EpisodeLog, episode_log_init, row_words
 
 
 def vec_log_init(capacity: int, num_envs: int, dtype=None) -> EpisodeLog:
@@ -23,14 +23,12 @@ def vec_log_step(log: EpisodeLog, rewards, dones) -> EpisodeLog:
     ret = log.running_return + rewards.astype(log.returns.dtype)
     length = log.running_length + 1
     steps = log.steps + rewards.shape[0]
-    capacity = log.returns.shape[0]
+    capacity = log.rows.shape[0]
     d = dones.astype(jnp.int32)
     # finished episodes get consecutive slots; the rest an out-of-range slot (dropped)
     idx = jnp.where(dones, log.count + jnp.cumsum(d) - 1, capacity)
     return log.replace(
-        returns=log.returns.at[idx].set(ret, mode="drop"),
-        lengths=log.lengths.at[idx].set(length, mode="drop"),
-        end_step=log.end_step.at[idx].set(jnp.broadcast_to(steps, idx.shape), mode="drop"),
+        rows=log.rows.at[idx].set(row_words(log, ret, length, steps), mode="drop"),
         count=log.count + jnp.sum(d),
         running_return=jnp.where(dones, jnp.zeros_like(ret), ret),
         running_length=jnp.where(dones, 0, length),
