@@ -19,15 +19,20 @@ from flax import struct
 RETURN, LENGTH, END_STEP, N_BASE = 0, 1, 2, 3  # row columns; extras follow
 
 
+_WORD = {4: jnp.int32, 8: jnp.int64}  # item size -> the integer word holding a float's bits
+_FLOAT = {4: jnp.float32, 8: jnp.float64}
+
+
 def _word(dtype):
     """The integer type with the width of float ``dtype`` (bit patterns stored as words)."""
-    return jnp.dtype({4: jnp.int32, 8: jnp.int64}[jnp.dtype(dtype).itemsize])
+    return jnp.dtype(_WORD[jnp.dtype(dtype).itemsize])
 
 
 def _to_word(x, word):
+    """``x`` as ``word``s: a float (cast to the word's width first) by its bits, an int by value."""
     x = jnp.asarray(x)
     if jnp.issubdtype(x.dtype, jnp.floating):
-        return jax.lax.bitcast_convert_type(x.astype({4: jnp.float32, 8: jnp.float64}[word.itemsize]), word)
+        return jax.lax.bitcast_convert_type(x.astype(_FLOAT[word.itemsize]), word)
     return x.astype(word)
 
 
@@ -43,7 +48,7 @@ class EpisodeLog:
         """Column ``i`` of the stored rows as ``dtype`` (floats from their bit pattern)."""
         col = self.rows[..., i]
         if jnp.issubdtype(jnp.dtype(dtype), jnp.floating):
-            return jax.lax.bitcast_convert_type(col, {4: jnp.float32, 8: jnp.float64}[col.dtype.itemsize])
+            return jax.lax.bitcast_convert_type(col, _FLOAT[col.dtype.itemsize])
         return col.astype(dtype)
 
     @property
@@ -85,8 +90,8 @@ def row_words(log: EpisodeLog, ret, length, steps, extra=()):
 def episode_log_step(log: EpisodeLog, reward, done, extra=()) -> EpisodeLog:
     """Add one env step's ``reward``; when ``done`` store the finished episode.
 
-    ``extra``: values of the log's extra columns for this episode (ints, or floats of the
-    return's width), stored with it when ``done``.
+    ``extra``: values of the log's extra columns for this episode (ints, or floats: stored at
+    the return's width), stored with it when ``done``.
     """
     ret = log.running_return + reward
     length = log.running_length + 1

@@ -229,7 +229,7 @@ def make_staged_trainer(cfg: dict, env, stages: Stages) -> Trainer:
         before, after = jnp.argmax(q_tm1), jnp.argmax(q_after)
         done = out.terminated | out.truncated
         transfer, fraction, advanced = transfer_step(c.transfer, before == after, done, **rule)
-        log = episode_log_step(c.log, out.reward, done, extra=(stage, fraction.astype(c.log.running_return.dtype)))
+        log = episode_log_step(c.log, out.reward, done, extra=(stage, fraction))
         switch = c.switch
         if n_stages > 1:  # DRRL has nothing to record (a scatter into a size-0 array fails)
             sw = jnp.where(advanced, stage, n_stages)  # out of range: dropped

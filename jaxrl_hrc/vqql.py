@@ -107,7 +107,7 @@ def explore(env: AutoReset, key, env_params, n_steps: int, log: EpisodeLog):
         k_act, k_env = jax.random.split(k)
         a = space.sample(k_act)
         nxt, state, r, term, trunc, info = env.step(k_env, state, a, env_params)
-        log = episode_log_step(log, r.astype(log.returns.dtype), term | trunc)
+        log = episode_log_step(log, r.astype(log.running_return.dtype), term | trunc)
         return (nxt, state, log), {"s1": obs, "a": a, "r": r, "s2": info["final_obs"], "terminated": term}
 
     (obs, state, log), tuples = jax.lax.scan(body, (obs, state, log), jax.random.split(key, n_steps))

@@ -14,13 +14,13 @@ from jaxrl_hrc.episode_log import EpisodeLog, episode_log_init, row_words
 
 def vec_log_init(capacity: int, num_envs: int, dtype=None) -> EpisodeLog:
     log = episode_log_init(capacity, dtype)
-    return log.replace(running_return=jnp.zeros((num_envs,), log.returns.dtype),
+    return log.replace(running_return=jnp.zeros((num_envs,), log.running_return.dtype),
                        running_length=jnp.zeros((num_envs,), jnp.int32))
 
 
 def vec_log_step(log: EpisodeLog, rewards, dones) -> EpisodeLog:
     """Add one vector step: ``rewards``, ``dones`` [N]."""
-    ret = log.running_return + rewards.astype(log.returns.dtype)
+    ret = log.running_return + rewards.astype(log.running_return.dtype)
     length = log.running_length + 1
     steps = log.steps + rewards.shape[0]
     capacity = log.rows.shape[0]
