@@ -48,7 +48,7 @@ class EpisodeLog:
         """Column ``i`` of the stored rows as ``dtype`` (floats from their bit pattern)."""
         col = self.rows[..., i]
         if jnp.issubdtype(jnp.dtype(dtype), jnp.floating):
-            return jax.lax.bitcast_convert_type(col, _FLOAT[col.dtype.itemsize])
+            return jax.lax.bitcast_convert_type(col, _FLOAT[col.dtype.itemsize]).astype(dtype)
         return col.astype(dtype)
 
     @property

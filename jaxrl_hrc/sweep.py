@@ -26,7 +26,7 @@ import envs_mjx
 from jaxrl_hrc import memory, results
 from jaxrl_hrc.algorithms import get_algorithm
 from jaxrl_hrc.atomic import atomic_write_json, atomic_write_text
-from jaxrl_hrc.checkpoint import load_checkpoint, save_checkpoint
+from jaxrl_hrc.checkpoint import CheckpointMismatch, load_checkpoint, save_checkpoint
 from jaxrl_hrc.config import ExperimentConfig
 from jaxrl_hrc.grid import build_batch, grid_points, take
 from jaxrl_hrc.run_info import device_name, run_info
@@ -60,6 +60,9 @@ def _fingerprint(resolved: dict) -> str:
 
 def _all_finite(carry):
     leaves = [x for x in jax.tree_util.tree_leaves(carry) if jnp.issubdtype(x.dtype, jnp.inexact)]
+    log = _episode_log(carry)
+    if log is not None:  # finished episodes' returns are stored as integer words: read them as floats
+        leaves.append(log.returns)
     ok = jnp.ones((), bool)
     for x in leaves:
         ok = ok & jnp.all(jnp.isfinite(x))
@@ -153,7 +156,12 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
     chunk_s = []
     if resume and ckpt_path.exists():
         like = jax.eval_shape(comp.init, keys, hp, ep)
-        carry_np, meta = load_checkpoint(ckpt_path, like)
+        try:
+            carry_np, meta = load_checkpoint(ckpt_path, like)
+        except CheckpointMismatch as err:
+            raise RunDirError(f"{err}: it was written by another version of jaxrl-hrc, another config, or a run "
+                              "on another number of devices or memory-group plan; run again without --resume, "
+                              "into a new --out") from err
         if meta.get("fingerprint") != meta_base["fingerprint"]:
             raise RunDirError(f"{ckpt_path}: checkpoint is from a different config; use a new --out")
         done = int(meta["updates_done"])

@@ -179,3 +179,25 @@ def test_figure_set_entry_reports_its_wall_time_and_where_runs_ran(tmp_path):
     assert fig["device"] == "NVIDIA H200" and fig["date"] == "2026-12-21"
     assert "3 runs on cpu; 1 runs on cuda" in fig["notes"] and "['swimmer6_idrrl']" in fig["notes"]
     assert "531 s wall" in mod.table(entries)
+
+
+def test_scaling_plot_series_take_the_solver_files_and_the_fused_kernels_last_call(tmp_path):
+    spec = importlib.util.spec_from_file_location("plot_scaling", ROOT / "scripts" / "bench" / "plot_scaling.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    card = "NVIDIA H100 80GB HBM3"
+    su = [dict(impl="jax_coulom", n_links=6, solver=s, batch=b, steps_per_s=r)
+          for s, b, r in [("unrolled", 65536, 7.8e8), ("unrolled", 20, 5.0e5), ("scalar", 20, 2.0e5)]]
+    (tmp_path / "swimmer_unrolled.json").write_text(json.dumps({"device": card, "date": "2026-12-21", "results": su}))
+    fused = [_row("fused_pallas", 4096, 4.0e8, call="a"), _row("xla_scan", 4096, 1.3e8, call="b"),
+             _row("fused_pallas", 2048, 7.9e8, call="b"), _row("fused_pallas", 4096, 1.0e9, call="b"),
+             {"impl": "fused_pallas", "n_seeds": 8192, "table_size": 4096, "call": "b"}]  # a skipped row
+    (tmp_path / "qlearning_fused.json").write_text(json.dumps({"device": card, "results": fused}))
+    lines = {label: (batch, rate) for label, batch, rate in mod.series(tmp_path)}
+    assert lines[f"swimmer6 jax_coulom/unrolled (2026-12-21) [{card}]"] == ((20, 65536), (5.0e5, 7.8e8))
+    assert lines[f"swimmer6 jax_coulom/scalar (2026-12-21) [{card}]"] == ((20,), (2.0e5,))
+    # only call "b"'s fused rows with a rate, in seed order; call "a" and the lax.scan row are left out
+    assert lines[f"Q-learning MC3D fused kernel, hashed 4096 (seeds, call b) [{card}]"] == ((2048, 4096), (7.9e8, 1.0e9))
+    assert len(lines) == 3
+    png = mod.plot(tmp_path, tmp_path / "s.png")
+    assert png.stat().st_size > 10_000

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
@@ -155,6 +156,43 @@ def test_refuses_to_overwrite_and_resume_checks_config(tmp_path):
         run_experiment(parse_config(_cfg()), tmp_path / "r", show_progress=False)
     with pytest.raises(RunDirError, match="different config"):
         run_experiment(parse_config(_cfg(seeds=4)), tmp_path / "r", resume=True, show_progress=False)
+
+
+def test_a_nan_return_stored_in_the_episode_log_flags_the_element():
+    """Finished episodes' returns live in the log's integer rows (as float bits): the NaN check
+    must read them, or a NaN episode that ended inside an update would pass unflagged."""
+    from jaxrl_hrc.episode_log import episode_log_init, episode_log_step
+    from jaxrl_hrc.sweep import _all_finite
+
+    log = episode_log_init(4, jnp.float32)
+    ok = episode_log_step(log, jnp.float32(1.5), jnp.bool_(True))
+    bad = episode_log_step(log, jnp.float32(np.nan), jnp.bool_(True))
+    assert float(bad.running_return) == 0.0 and bad.rows.dtype == jnp.int32  # the NaN is only in the rows
+    assert bool(_all_finite({"log": ok, "w": jnp.ones(3)}))
+    assert not bool(_all_finite({"log": bad, "w": jnp.ones(3)}))
+
+
+def test_resume_from_a_checkpoint_of_another_carry_layout_is_refused_clearly(tmp_path):
+    """A checkpoint whose arrays do not fit the carry (another code version's layout) is not
+    unflattened into the wrong fields: --resume stops with the cause and what to do."""
+    from jaxrl_hrc.checkpoint import CheckpointMismatch, load_checkpoint, save_checkpoint
+
+    run_experiment(parse_config(_cfg()), tmp_path / "r", show_progress=False)
+    ckpt = tmp_path / "r" / "checkpoints" / "random__g0.npz"
+    with np.load(ckpt) as z:
+        meta = json.loads(bytes(z["__meta__"]).decode())
+        leaves = [z[f"leaf_{i}"] for i in range(sum(k.startswith("leaf_") for k in z.files))]
+    like = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
+    assert all(np.array_equal(a, b) for a, b in zip(load_checkpoint(ckpt, like)[0], leaves))  # the layout it was written in
+    with pytest.raises(CheckpointMismatch, match="array 0 is"):  # same count, another dtype
+        load_checkpoint(ckpt, [jax.ShapeDtypeStruct(leaves[0].shape, np.float16)] + like[1:])
+    with pytest.raises(CheckpointMismatch, match=r"array 1 is .*expects .*\[7\]"):  # same count, another shape
+        load_checkpoint(ckpt, like[:1] + [jax.ShapeDtypeStruct((7,), leaves[1].dtype)] + like[2:])
+    save_checkpoint(ckpt, leaves + [np.zeros(3, np.int32)], meta)  # one array more, as an older carry had
+    with pytest.raises(CheckpointMismatch, match=f"holds {len(leaves) + 1} arrays, the carry to resume has {len(leaves)}"):
+        load_checkpoint(ckpt, like)
+    with pytest.raises(RunDirError, match="another version of jaxrl-hrc.*without --resume"):
+        run_experiment(parse_config(_cfg()), tmp_path / "r", resume=True, show_progress=False)
 
 
 def _run_cli(cfg_path, out, env=None, wait=True):
