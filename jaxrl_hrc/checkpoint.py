@@ -24,6 +24,12 @@ def save_checkpoint(path, carry, meta: dict) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def read_checkpoint_meta(path) -> dict:
+    """A checkpoint's ``meta`` alone (the arrays of an .npz are read only when asked for)."""
+    with np.load(Path(path)) as data:
+        return json.loads(bytes(data["__meta__"]).decode())
+
+
 def load_checkpoint(path, like):
     """Read a checkpoint; ``like`` is a pytree (or ShapeDtypeStructs) giving the structure.
 

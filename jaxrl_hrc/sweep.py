@@ -26,7 +26,7 @@ import envs_mjx
 from jaxrl_hrc import memory, results
 from jaxrl_hrc.algorithms import get_algorithm
 from jaxrl_hrc.atomic import atomic_write_json, atomic_write_text
-from jaxrl_hrc.checkpoint import CheckpointMismatch, load_checkpoint, save_checkpoint
+from jaxrl_hrc.checkpoint import CheckpointMismatch, load_checkpoint, read_checkpoint_meta, save_checkpoint
 from jaxrl_hrc.config import ExperimentConfig
 from jaxrl_hrc.grid import build_batch, grid_points, take
 from jaxrl_hrc.run_info import device_name, run_info
@@ -155,17 +155,10 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
     # killed by a time limit still tells how fast it went (a resumed run appends to it)
     chunk_s = []
     if resume and ckpt_path.exists():
-        like = jax.eval_shape(comp.init, keys, hp, ep)
-        try:
-            carry_np, meta = load_checkpoint(ckpt_path, like)
-        except CheckpointMismatch as err:
-            raise RunDirError(f"{err}: it was written by another version of jaxrl-hrc, another config, or a run "
-                              "on another number of devices or memory-group plan; run again without --resume, "
-                              "into a new --out") from err
-        if meta.get("fingerprint") != meta_base["fingerprint"]:
-            raise RunDirError(f"{ckpt_path}: checkpoint is from a different config; use a new --out")
+        carry_np, meta = _restore_group(comp, ckpt_path, meta_base, (keys, hp, ep), size, target)
         done = int(meta["updates_done"])
-        nan_flag = np.asarray(meta.get("nan_flag", nan_flag.tolist()), bool)
+        flags = np.asarray(meta.get("nan_flag", [False] * size), bool)[:size]
+        nan_flag = np.asarray(pad_batch(flags, size, target))  # padding rows take row 0's flag, as its work
         chunk_s = list(meta.get("chunk_s", []))
         carry = shard_batch(carry_np, mesh)
     if carry is None:
@@ -197,6 +190,34 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
                                                           chunk_s=chunk_s))
     metrics = gather(comp.metrics(carry))
     return {k_: np.asarray(v)[:size] for k_, v in metrics.items()}, nan_flag[:size]
+
+
+def _restore_group(comp: _Compiled, ckpt_path, meta_base, inputs, size: int, target: int):
+    """The checkpointed carry of one group, re-padded to this run's ``target`` rows, and its meta.
+
+    The file holds the group's ``size`` real rows plus the padding of the run that wrote it
+    (whole rows per device): padding rows repeat row 0 (``pad_batch``) and compute row 0's
+    work, so the real rows re-padded by repeating row 0 are what this run's padding would hold.
+    A run killed on 4 devices therefore resumes on 1, or the other way round.
+    """
+    like = jax.eval_shape(comp.init, *inputs)
+    meta = read_checkpoint_meta(ckpt_path)
+    if meta.get("fingerprint") != meta_base["fingerprint"]:
+        raise RunDirError(f"{ckpt_path}: checkpoint is from a different config; use a new --out")
+    if "group" in meta and list(meta["group"]) != list(meta_base["group"]):
+        raise RunDirError(f"{ckpt_path}: checkpoint holds batch elements {meta['group']}, this run's memory plan "
+                          f"puts {meta_base['group']} in this group; resume with the run.max_batch_per_group "
+                          "of the run that wrote it")
+    saved = len(meta.get("nan_flag", ())) or target
+    like = jax.tree.map(lambda x: jax.ShapeDtypeStruct((saved,) + x.shape[1:], x.dtype), like)
+    try:
+        carry_np, meta = load_checkpoint(ckpt_path, like)
+    except CheckpointMismatch as err:
+        raise RunDirError(f"{err}: it was written by another version of jaxrl-hrc (or with jax_enable_x64 "
+                          "set otherwise); run again without --resume, into a new --out") from err
+    if saved < size:
+        raise RunDirError(f"{ckpt_path}: checkpoint holds {saved} rows, this group has {size} elements")
+    return pad_batch(take(carry_np, np.arange(size)), size, target), meta
 
 
 def _run_groups(comp, name, batch, groups, mesh, ckpt_dir, fingerprint, run_cfg, resume, bar, peak_budget):

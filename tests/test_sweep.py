@@ -195,6 +195,53 @@ def test_resume_from_a_checkpoint_of_another_carry_layout_is_refused_clearly(tmp
         run_experiment(parse_config(_cfg()), tmp_path / "r", resume=True, show_progress=False)
 
 
+def test_resume_across_device_counts_matches_uninterrupted(tmp_path, monkeypatch):
+    """A group checkpointed with one run's padding resumes under another's: killed on 1 device
+    (6 rows) it resumes on 4 (8 rows), and a file with 4 devices' padding resumes on 1."""
+    import shutil
+
+    from jaxrl_hrc import sweep
+    from jaxrl_hrc.checkpoint import load_checkpoint, read_checkpoint_meta, save_checkpoint
+
+    raw = _cfg(seeds=3, axes={"env.force": [0.001, 0.0015]}, chunks=3)  # 6 elements, 10 updates in 3 chunks
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(raw))
+
+    def killed_after_first_save(path, carry, meta):
+        save_checkpoint(path, carry, meta)
+        raise KeyboardInterrupt("killed after the first chunk's checkpoint")
+
+    with monkeypatch.context() as m:
+        m.setattr(sweep, "save_checkpoint", killed_after_first_save)
+        with pytest.raises(KeyboardInterrupt):
+            run_experiment(parse_config(raw), tmp_path / "on1", show_progress=False)
+    ckpt = Path("checkpoints") / "random__g0.npz"
+    meta = read_checkpoint_meta(tmp_path / "on1" / ckpt)
+    assert meta["updates_done"] == 4 and len(meta["nan_flag"]) == 6
+    # the same file as 4 devices would have written it: 6 rows padded to 8 by repeating row 0
+    shutil.copytree(tmp_path / "on1", tmp_path / "on4")
+    with np.load(tmp_path / "on1" / ckpt) as z:
+        leaves = [z[f"leaf_{i}"] for i in range(sum(k.startswith("leaf_") for k in z.files))]
+    pad = np.array([0, 1, 2, 3, 4, 5, 0, 0])
+    save_checkpoint(tmp_path / "on4" / ckpt, [x[pad] for x in leaves], dict(meta, nan_flag=[False] * 8))
+    like = [jax.ShapeDtypeStruct(x[pad].shape, x.dtype) for x in leaves]
+    assert load_checkpoint(tmp_path / "on4" / ckpt, like)[0][0].shape[0] == 8
+
+    res = subprocess.run([sys.executable, "-m", "jaxrl_hrc.cli", "run", str(tmp_path / "c.yaml"), "--out",
+                          str(tmp_path / "on1"), "--quiet", "--resume"], capture_output=True, text=True, cwd=ROOT,
+                         env=dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4"))
+    assert res.returncode == 0, res.stderr
+    assert len(yaml.safe_load((tmp_path / "on1" / "run_info.json").read_text())["devices"]) == 4
+    run_experiment(parse_config(raw), tmp_path / "on4", resume=True, show_progress=False)
+    run_experiment(parse_config(raw), tmp_path / "whole", show_progress=False)
+    whole = _table(tmp_path / "whole" / "metrics.parquet")
+    assert _table(tmp_path / "on1" / "metrics.parquet") == whole
+    assert _table(tmp_path / "on4" / "metrics.parquet") == whole
+    # a checkpoint of another group plan is refused, not loaded into the wrong elements
+    save_checkpoint(tmp_path / "on4" / ckpt, leaves, dict(meta, group=[0, 3]))
+    with pytest.raises(RunDirError, match=r"holds batch elements \[0, 3\].*max_batch_per_group"):
+        run_experiment(parse_config(raw), tmp_path / "on4", resume=True, show_progress=False)
+
+
 def _run_cli(cfg_path, out, env=None, wait=True):
     cmd = [sys.executable, "-m", "jaxrl_hrc.cli", "run", str(cfg_path), "--out", str(out), "--quiet"]
     full_env = dict(os.environ, **(env or {}))
