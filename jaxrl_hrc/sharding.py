@@ -29,8 +29,13 @@ def pad_batch(tree, size: int, target: int):
     """
     if target == size:
         return tree
-    idx = np.concatenate([np.arange(size), np.zeros(target - size, np.int64)])
+    idx = padding_index(size, target)
     return jax.tree_util.tree_map(lambda x: jnp.asarray(x)[idx], tree)
+
+
+def padding_index(size: int, target: int) -> np.ndarray:
+    """The rows ``pad_batch`` takes: 0 .. size-1, then row 0 up to ``target`` rows."""
+    return np.concatenate([np.arange(size), np.zeros(target - size, np.int64)])
 
 
 def shard_batch(tree, mesh: Mesh):

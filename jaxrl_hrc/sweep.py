@@ -30,7 +30,7 @@ from jaxrl_hrc.checkpoint import CheckpointMismatch, load_checkpoint, read_check
 from jaxrl_hrc.config import ExperimentConfig
 from jaxrl_hrc.grid import build_batch, grid_points, take
 from jaxrl_hrc.run_info import device_name, run_info
-from jaxrl_hrc.sharding import batch_mesh, gather, is_writer, pad_batch, padded_size, shard_batch
+from jaxrl_hrc.sharding import batch_mesh, gather, is_writer, pad_batch, padded_size, padding_index, shard_batch
 
 log = logging.getLogger(__name__)
 
@@ -157,8 +157,8 @@ def _run_group(comp: _Compiled, name: str, batch, idx, group_size: int, mesh, ck
     if resume and ckpt_path.exists():
         carry_np, meta = _restore_group(comp, ckpt_path, meta_base, (keys, hp, ep), size, target)
         done = int(meta["updates_done"])
-        flags = np.asarray(meta.get("nan_flag", [False] * size), bool)[:size]
-        nan_flag = np.asarray(pad_batch(flags, size, target))  # padding rows take row 0's flag, as its work
+        flags = np.asarray(meta.get("nan_flag", [False] * size), bool)
+        nan_flag = flags[padding_index(size, target)]  # padding rows take row 0's flag, as its work
         chunk_s = list(meta.get("chunk_s", []))
         carry = shard_batch(carry_np, mesh)
     if carry is None:
@@ -217,7 +217,9 @@ def _restore_group(comp: _Compiled, ckpt_path, meta_base, inputs, size: int, tar
                           "set otherwise); run again without --resume, into a new --out") from err
     if saved < size:
         raise RunDirError(f"{ckpt_path}: checkpoint holds {saved} rows, this group has {size} elements")
-    return pad_batch(take(carry_np, np.arange(size)), size, target), meta
+    if saved != target:  # on the host: the whole carry on one device first could exceed its memory
+        carry_np = take(carry_np, padding_index(size, target))
+    return carry_np, meta
 
 
 def _run_groups(comp, name, batch, groups, mesh, ckpt_dir, fingerprint, run_cfg, resume, bar, peak_budget):
