@@ -3,7 +3,8 @@
 A config's top-level ``kind`` picks how it runs:
 
 - ``experiment`` (the default): one sweep (``jaxrl_hrc.engine.sweep.run_experiment``).
-- ``hrc_suite``: the ball-table study of Haslum 2019 (``jaxrl_hrc.studies.hrc``).
+- a study kind of ``jaxrl_hrc.studies.STUDIES`` (``hrc_suite``: the ball-table study of
+  Haslum 2019), parsed and run by that study's own module.
 - ``collection``: several experiment configs run one after another into ``OUT/<name>/``,
   with their summaries gathered into ``OUT/<group>.json`` and ``OUT/summary.json``.
 
@@ -22,8 +23,9 @@ from jaxrl_hrc.engine import interrupt
 from jaxrl_hrc.engine.config import apply_overrides, parse_config, read_yaml, select_variants
 from jaxrl_hrc.engine.store.atomic import atomic_write_json
 from jaxrl_hrc.engine.store.lock import hold_folder
+from jaxrl_hrc.studies import STUDIES, study_functions
 
-KINDS = ("experiment", "hrc_suite", "collection")
+KINDS = ("experiment", *STUDIES, "collection")
 EMBEDDED_DIR = Path(__file__).resolve().parents[1] / "configs"
 COLLECTION_SCHEMA = {
     "kind": Field(str, "collection", choices=("collection",)),
@@ -66,10 +68,9 @@ def load_any(config, overrides=()) -> tuple[str, object, Path | None]:
     raw = apply_overrides(raw, list(overrides)) if raw and kind != "collection" else raw
     if kind == "experiment":
         return kind, parse_config(raw), source
-    if kind == "hrc_suite":
-        from jaxrl_hrc.studies.hrc.suite_config import parse_suite
-
-        return kind, parse_suite(raw), source
+    if kind in STUDIES:
+        parse, _ = study_functions(kind)
+        return kind, parse(raw), source
     top = validate("", raw, COLLECTION_SCHEMA)
     base = source.parent if source else Path(".")
     members = {name: base / str(rel) for name, rel in top["configs"].items()}
@@ -112,10 +113,9 @@ def run_config(
             from jaxrl_hrc.engine.sweep import run_experiment
 
             return run_experiment(cfg, out, resume=resume, show_progress=show_progress)
-        if kind == "hrc_suite":
-            from jaxrl_hrc.studies.hrc.suite import run_suite
-
-            summary = run_suite(cfg, out, show_progress=show_progress)
+        if kind in STUDIES:
+            _, run = study_functions(kind)
+            summary = run(cfg, out, show_progress=show_progress)
             atomic_write_json(out / "summary.json", summary)
             return summary
         return _run_collection(cfg, out, resume, show_progress)

@@ -10,8 +10,9 @@ import pytest
 from jaxrl_hrc.engine.runner import KINDS, load_any
 
 ROOT = Path(__file__).resolve().parents[2]
-FULL = sorted((ROOT / "configs").glob("*.yaml"))
-QUICK = sorted((ROOT / "configs" / "quick").glob("*.yaml"))
+# configs/ and its subfolders (configs/paper/, ...); the twin of configs/A/B.yaml is configs/quick/A/B.yaml
+FULL = sorted(p for p in (ROOT / "configs").rglob("*.yaml") if "quick" not in p.relative_to(ROOT / "configs").parts)
+QUICK = sorted((ROOT / "configs" / "quick").rglob("*.yaml"))
 EMBEDDED = sorted((ROOT / "jaxrl_hrc" / "configs").glob("*.yaml"))
 
 
@@ -33,8 +34,10 @@ def test_config_validates(path):
     elif kind == "collection":
         assert cfg["members"] and set(cfg["members"]) == set(cfg["configs"])
         assert all(m.variants for m in cfg["members"].values())
-    else:
+    elif kind == "hrc_suite":
         assert cfg.regimes and cfg.dofs and cfg.seeds >= 1
+    else:  # another study kind: its own parser validated it
+        assert cfg is not None
 
 
 def test_every_kind_is_shipped():
@@ -42,15 +45,15 @@ def test_every_kind_is_shipped():
     assert kinds == set(KINDS), kinds
 
 
-def _kinds(paths):
-    return {p.name: load_any(p) for p in paths}
+def _kinds(paths, base):
+    return {str(p.relative_to(base)): load_any(p) for p in paths}
 
 
 def test_every_full_experiment_has_a_quick_twin_of_the_same_shape():
     """A quick twin keeps the name, the kind, the env and the variants (names and algorithms) of
     its full-size config and shrinks only budgets. The HRC suite's reduced-size stand-ins
     (hrc_suite_*.yaml) share hrc_suite.yaml's twin."""
-    full, quick = _kinds(FULL), _kinds(QUICK)
+    full, quick = _kinds(FULL, ROOT / "configs"), _kinds(QUICK, ROOT / "configs" / "quick")
     missing = sorted(name for name, (kind, *_) in full.items() if kind != "hrc_suite" and name not in quick)
     assert not missing, f"no twin in configs/quick/: {missing}"
     assert "hrc_suite.yaml" not in full or "hrc_suite.yaml" in quick
@@ -67,8 +70,8 @@ def test_every_full_experiment_has_a_quick_twin_of_the_same_shape():
             assert set(q_cfg["members"]) == set(cfg["members"]) and q_cfg["collect"] == cfg["collect"], name
             # the quick collection gathers the quick members, not the full-size ones
             for member, path in q_cfg["configs"].items():
-                assert (ROOT / "configs" / "quick" / path).is_file(), (name, member)
-        else:
+                assert (ROOT / "configs" / "quick" / Path(name).parent / path).is_file(), (name, member)
+        elif kind == "hrc_suite":
             assert set(q_cfg.regimes) <= set(cfg.regimes) and set(q_cfg.dofs) <= set(cfg.dofs), name
 
 
