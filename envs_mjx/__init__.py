@@ -9,9 +9,9 @@ from envs_mjx.mountain_car import MountainCar
 from envs_mjx.registry import make, register, registered
 from envs_mjx.wrappers import AutoReset, DiscreteTorques
 
-register("MountainCar2D", lambda: MountainCar(1))
-register("MountainCar3D", lambda: MountainCar(2))
-register("MountainCar4D", lambda: MountainCar(3))
+register("MountainCar2D", lambda **static: MountainCar(1, **static))
+register("MountainCar3D", lambda **static: MountainCar(2, **static))
+register("MountainCar4D", lambda **static: MountainCar(3, **static))
 
 from envs_mjx.swimmer import make_swimmer  # noqa: E402
 
@@ -34,5 +34,12 @@ register("BallTable", _ball_table)
 register(
     "Keepaway", lambda n_keepers=3, n_takers=2: __import__("envs_mjx.keepaway").keepaway.Keepaway(n_keepers, n_takers)
 )
+
+from envs_mjx import pixel  # noqa: E402
+
+register("MobileRobot1D", pixel.MobileRobot1D)
+register("MobileRobot2D", pixel.MobileRobot2D)
+register("MobileRobot2DTwoTargets", pixel.MobileRobot2DTwoTargets)
+register("MobileRobot2DLine", pixel.MobileRobot2DLine)
 
 __all__ = ["Environment", "make", "register", "registered", "AutoReset", "DiscreteTorques", "spaces"]
