@@ -7,7 +7,9 @@ per-axis physics on every axis, actions "coast, -x, +x, -y, +y[, -z, +z]".
 Per axis i:  v_i += push_i * force + cos(3 x_i) * (-gravity);  v_i clipped to ±max_speed;
 x_i += v_i;  x_i clipped to [min_position, max_position];  v_i = 0 when x_i is clipped
 at the lower bound moving left (and, for k >= 2, at the upper bound moving right, where
-the goal does not end the episode on that axis alone).
+the goal does not end the episode on that axis alone). Static ``walls="clip"`` keeps the
+velocity at the walls (only the position is clipped), as Curran et al.'s C++ domains do
+(``MountainCar3D::step``); the default ``"stop"`` is the zeroing above.
 Terminated when every x_i >= goal_position and every v_i >= goal_velocity.
 Reward: ``step_reward`` per step, ``goal_reward`` instead on the step reaching the goal
 (Curran et al. 2016 §4.1: -1 per step and +100 at the goal; Gymnasium: -1 on every step).
@@ -78,13 +80,16 @@ class MountainCar(Environment):
     """
 
     PUSH_FORMS = ("auto", "gather", "compare")
+    WALLS = ("stop", "clip")
 
-    def __init__(self, n_axes: int = 1, push: str = "auto"):
+    def __init__(self, n_axes: int = 1, push: str = "auto", walls: str = "stop"):
         if int(n_axes) not in (1, 2, 3):
             raise ValueError(f"n_axes must be 1, 2 or 3, got {n_axes!r}")
         if push not in self.PUSH_FORMS:
             raise ValueError(f"push must be one of {self.PUSH_FORMS}, got {push!r}")
-        self.push = push
+        if walls not in self.WALLS:
+            raise ValueError(f"walls must be one of {self.WALLS}, got {walls!r}")
+        self.push, self.walls = push, walls
         self.n_axes = int(n_axes)
         self.name = f"MountainCar{self.n_axes + 1}D"
         # push per action and axis, in {-1, 0, +1}
@@ -166,9 +171,10 @@ class MountainCar(Environment):
         v = jnp.clip(v, -params.max_speed, params.max_speed)
         x = x + v
         x = jnp.clip(x, params.min_position, params.max_position)
-        at_low = (x == params.min_position) & (v < 0)
-        at_high = (x == params.max_position) & (v > 0) & (self.n_axes > 1)
-        v = jnp.where(at_low | at_high, jnp.zeros_like(v), v)
+        if self.walls == "stop":
+            at_low = (x == params.min_position) & (v < 0)
+            at_high = (x == params.max_position) & (v > 0) & (self.n_axes > 1)
+            v = jnp.where(at_low | at_high, jnp.zeros_like(v), v)
         terminated = jnp.all(x >= params.goal_position) & jnp.all(v >= params.goal_velocity)
         goal_r, step_r = params.goal_reward, params.step_reward
         if isinstance(goal_r, (int, float)) and isinstance(step_r, (int, float)) and goal_r == step_r:
@@ -197,4 +203,5 @@ class MountainCar(Environment):
     def __repr__(self):
         # the default prints nothing, so demonstration cache keys (jaxrl_hrc.algos.drrl.demos) stay as they were
         extra = "" if self.push == "auto" else f", push={self.push!r}"
+        extra += "" if self.walls == "stop" else f", walls={self.walls!r}"
         return f"MountainCar(n_axes={self.n_axes}{extra})"

@@ -23,7 +23,11 @@ Env (Curran et al. 2016 §4.2): internal state x = (Ẋ_G, Ẏ_G, θ_1, θ̇_1, 
 position; one control step of ``params.dt`` = 0.02 s is ``n_substeps`` = 8 explicit
 Euler steps with constant torque; angles are wrapped to [−π, π) after each control step
 (the dynamics are 2π-periodic in every θ_i). Reset: θ_i ~ U[−1, 1], all velocities 0,
-G at the origin. Reward: Δx of G over the step. Never terminated. Episode limit
+G at the origin. Reward (static ``reward``): ``"dx"`` (default) Δx of G over the step, the
+paper's "(Δx)"; ``"velocity"`` Ẋ_G at the end of the step, what Curran et al.'s C++ returns
+(``Swimmers::get_reward`` reads the state's first entry, G's x-velocity): about Δx / dt, 50x
+larger at dt = 0.02 s. Their episodes are 1,500 steps and start from θ_i ~ U[−π, π]
+(``max_steps`` 1500, ``init_angle`` π in the params). Never terminated. Episode limit
 ``max_steps`` (the paper gives none): 1000 control steps = 20 s of swimming, our choice.
 Observation: (θ_1, θ̇_1, …, θ_n, θ̇_n), 2n values (the paper's "angular position and
 velocity"), or x itself with ``obs="full"``. Actions: n−1 joint torques clipped to
@@ -82,7 +86,11 @@ def _wrap_angle(theta):
 class Swimmer(Environment):
     """Coulom's swimmer with ``n_links`` segments (static), continuous joint torques."""
 
-    def __init__(self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "auto"):
+    REWARDS = ("dx", "velocity")
+
+    def __init__(
+        self, n_links: int = 3, obs: str = "angles", n_substeps: int = 8, solver: str = "auto", reward: str = "dx"
+    ):
         if int(n_links) != n_links or n_links < 2:
             raise ValueError(f"n_links must be an integer >= 2, got {n_links!r}")
         if obs not in ("angles", "full"):
@@ -91,6 +99,9 @@ class Swimmer(Environment):
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         if int(n_substeps) < 1:
             raise ValueError(f"n_substeps must be >= 1, got {n_substeps!r}")
+        if reward not in self.REWARDS:
+            raise ValueError(f"reward must be one of {self.REWARDS}, got {reward!r}")
+        self.reward = reward
         self.n_links, self.obs, self.n_substeps, self.solver = int(n_links), obs, int(n_substeps), solver
         self.name = f"Swimmer{self.n_links}"
 
@@ -123,6 +134,8 @@ class Swimmer(Environment):
         else:
             pos, x, reward = self._substeps_arrays(*args, solver=self.solver)
         state = state.replace(pos=pos, x=x)
+        if self.reward == "velocity":
+            reward = x[0]
         return self._obs(state), state, reward, jnp.zeros((), bool), {}
 
     def for_evaluation(self) -> Swimmer:
@@ -131,7 +144,7 @@ class Swimmer(Environment):
         A Swimmer3 IDRRL update of 20 seeds, compiled for an H100 on the dev CPU, took 57-73 s
         with an unrolled evaluation and 33-36 s with this one (docs/benchmarks.md)."""
         solver = _EVAL_SOLVER.get(self.solver)
-        return self if solver is None else Swimmer(self.n_links, self.obs, self.n_substeps, solver)
+        return self if solver is None else Swimmer(self.n_links, self.obs, self.n_substeps, solver, self.reward)
 
     def _substeps_arrays(self, pos, x, u, params, h, solver):
         """``step_env``'s ``n_substeps`` explicit Euler steps on the state arrays ("lu", "gauss").
@@ -203,8 +216,11 @@ class Swimmer(Environment):
         return spaces.Box.of(np.full(self.n_links - 1, -t), np.full(self.n_links - 1, t))
 
     def __repr__(self):
+        # the default reward prints nothing, so demonstration cache keys stay as they were
+        extra = "" if self.reward == "dx" else f", reward={self.reward!r}"
         return (
-            f"Swimmer(n_links={self.n_links}, obs={self.obs!r}, n_substeps={self.n_substeps}, solver={self.solver!r})"
+            f"Swimmer(n_links={self.n_links}, obs={self.obs!r}, n_substeps={self.n_substeps}, "
+            f"solver={self.solver!r}{extra})"
         )
 
 
@@ -215,9 +231,10 @@ def make_swimmer(
     n_substeps: int = 8,
     solver: str = "auto",
     levels=(-3.0, 0.0, 3.0),
+    reward: str = "dx",
 ):
     """Registry constructor: ``actions="discrete"`` wraps in ``DiscreteTorques(levels)``."""
-    env = Swimmer(n_links, obs=obs, n_substeps=n_substeps, solver=solver)
+    env = Swimmer(n_links, obs=obs, n_substeps=n_substeps, solver=solver, reward=reward)
     if actions == "continuous":
         return env
     if actions == "discrete":

@@ -13,6 +13,13 @@ Choices (the papers leave them open):
   in the behaviour policy and in greedy evaluation, so all-zero initial weights do not
   favour action 0.
 - Bootstrap only on ``terminated``; on truncation the target uses Q(info["final_obs"]).
+- Options for the authors' code (Curran et al.'s C++ ``QTiles``; defaults keep the choices
+  above): ``terminal_bootstrap`` (the goal transition bootstraps like any other: their
+  update has no terminal case), ``initial_weight_noise`` (each weight starts with
+  U[0, noise) added: their new tiles draw U[0, 0.01)), ``episode_budget`` (stop after that
+  many training episodes: their runs count episodes, not steps), ``tiles_per_var``,
+  ``table_layout: shared`` and ``dense_limit`` (their per-variable resolutions and their
+  single hashed table of visited tiles per learner); see ``STATIC_SCHEMA``.
 - Episodes run back to back through ``envs_mjx.wrappers.AutoReset``; the tile coder's
   box comes from ``env.observation_space(env.default_params())`` unless ``low``/``high``
   are set (it fixes the table shape, so it cannot depend on traced env params).
@@ -36,6 +43,7 @@ from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 from envs_mjx.wrappers import AutoReset
@@ -57,6 +65,34 @@ STATIC_SCHEMA = {
     "n_eval_episodes": Field(int, 10, min=0, doc="greedy episodes per evaluation (0: none)"),
     "eval_max_steps": Field(int, 200, min=1, doc="step cap of an evaluation episode"),
     "max_episodes": Field(int, 4_096, min=1, doc="capacity of the training-episode log"),
+    "episode_budget": Field(
+        int,
+        0,
+        min=0,
+        doc="stop learning (no update, no env step, no log) after this many training episodes; "
+        "0 = run all total_steps; at most max_episodes",
+    ),
+    "tiles_per_var": Field(
+        list,
+        [],
+        item_type=int,
+        min=1,
+        doc="tiles per state variable of the full-state tile coder; [] = tiles_per_dim on every variable",
+    ),
+    "table_layout": Field(
+        str,
+        "per_tiling",
+        choices=("per_tiling", "shared"),
+        doc="per_tiling: each tiling its own block (table_size slots per tiling when hashed); shared: "
+        "all tilings hash into one table of table_size slots (tiles2's layout)",
+    ),
+    "dense_limit": Field(int, 2**22, min=1, doc="largest dense table (features); larger tables are hashed"),
+    "initial_weight_noise": Field(
+        float, 0.0, min=0.0, doc="add U[0, this) to every initial weight (one draw per weight)"
+    ),
+    "terminal_bootstrap": Field(
+        bool, False, doc="bootstrap gamma max Q(s') on terminated transitions too (no terminal case)"
+    ),
     "backend": Field(
         str,
         "auto",
@@ -115,12 +151,14 @@ class LinearQ(NamedTuple):
 
     ``phi``: obs -> int32[K] active tiles; ``prior``: obs -> float[A] or None (a frozen
     Q added to the table's, e.g. Curran et al. 2016 eq. 3 Q-value reuse); ``step_size``: per-tile
-    step multiplier (α is multiplied by it; 1 / K for α / n_tilings).
+    step multiplier (α is multiplied by it; 1 / K for α / n_tilings); ``terminal_bootstrap``:
+    bootstrap through ``terminated`` too (static ``terminal_bootstrap``).
     """
 
     phi: Callable
     prior: Callable | None
     step_size: float
+    terminal_bootstrap: bool = False
 
     def __call__(self, weights, obs):
         tiles = self.phi(obs)
@@ -137,21 +175,67 @@ class StepOut(NamedTuple):
     td: Any
 
 
-def learner_step(qf: LinearQ, env, key, weights, env_state, obs, hparams, env_params):
+def discount_of(qf: LinearQ, gamma, terminated, dtype):
+    """γ·(1 - terminated), or γ with ``qf.terminal_bootstrap``."""
+    if qf.terminal_bootstrap:
+        return jnp.asarray(gamma, dtype)
+    return gamma * (1.0 - terminated.astype(dtype))
+
+
+def gate(active, new, old):
+    """``new`` where ``active`` (traced bool) else ``old``, leaf by leaf (small pytrees only)."""
+    return jax.tree_util.tree_map(lambda n, o: jnp.where(active, n, o), new, old)
+
+
+def learner_step(qf: LinearQ, env, key, weights, env_state, obs, hparams, env_params, active=None):
     """One online Q-learning step: act ε-greedily, step ``env`` (AutoReset), update.
 
     Returns ``(weights, env_state, next_obs, StepOut)``; ``next_obs`` is the first
-    observation of a new episode when this step ended one.
+    observation of a new episode when this step ended one. ``active`` (traced bool, or None
+    for always): when false the step changes nothing (zero update, env state and obs kept),
+    so a learner past its ``episode_budget`` stays frozen.
     """
     k_act, k_env = jax.random.split(key)
     q_tm1, tiles_tm1 = qf(weights, obs)
     action = epsilon_greedy(k_act, q_tm1, hparams["epsilon"])
-    next_obs, env_state, reward, terminated, truncated, info = env.step(k_env, env_state, action, env_params)
+    next_obs, new_state, reward, terminated, truncated, info = env.step(k_env, env_state, action, env_params)
     q_t, _ = qf(weights, info["final_obs"])  # bootstraps through truncation
-    discount = hparams["gamma"] * (1.0 - terminated.astype(q_t.dtype))
+    discount = discount_of(qf, hparams["gamma"], terminated, q_t.dtype)
     delta = td_error(q_tm1, action, reward.astype(q_t.dtype), discount, q_t)
-    weights = td_update(weights, tiles_tm1, action, delta, hparams["alpha"] * qf.step_size)
-    return weights, env_state, next_obs, StepOut(reward, terminated, truncated, delta)
+    step = hparams["alpha"] * qf.step_size
+    if active is not None:
+        step = step * active.astype(q_t.dtype)
+        next_obs, new_state = gate(active, (next_obs, new_state), (obs, env_state))
+    weights = td_update(weights, tiles_tm1, action, delta, step)
+    return weights, new_state, next_obs, StepOut(reward, terminated, truncated, delta)
+
+
+def budget_active(log: EpisodeLog, budget: int):
+    """Whether a learner with ``log`` is still within ``episode_budget`` (None: no budget)."""
+    return None if budget == 0 else log.count < budget
+
+
+def budget_log_step(log: EpisodeLog, active, reward, done, extra=()) -> EpisodeLog:
+    """``episode_log_step`` that records nothing (no step, no episode) when ``active`` is false."""
+    if active is None:
+        return episode_log_step(log, reward, done, extra=extra)
+    new = episode_log_step(log, reward, done & active, extra=extra)
+    kept = gate(
+        active, (new.running_return, new.running_length, new.steps), (log.running_return, log.running_length, log.steps)
+    )
+    return new.replace(running_return=kept[0], running_length=kept[1], steps=kept[2])
+
+
+def initial_weights(key, shape, base, noise: float, dtype):
+    """The table at init: ``base`` (scalar or [F, 1]) plus U[0, noise) per weight if ``noise`` > 0.
+
+    Returns ``(weights, key)``; the key is split only when noise is drawn, so noise-free runs
+    keep their random streams."""
+    weights = jnp.broadcast_to(jnp.asarray(base, dtype), shape)
+    if noise:
+        key, k_noise = jax.random.split(key)
+        weights = weights + jax.random.uniform(k_noise, shape, dtype, 0.0, noise)
+    return weights, key
 
 
 def evaluate(qf: LinearQ, env, key, weights, env_params, n_episodes: int, max_steps: int):
@@ -198,6 +282,13 @@ class QLearningCarry:
 def resolve_static(static: dict) -> dict:
     """Validated static config with defaults; checks the step counts divide."""
     cfg = validate("static", dict(static or {}), STATIC_SCHEMA)
+    if cfg["episode_budget"] > cfg["max_episodes"]:
+        raise ConfigError(
+            f"static.episode_budget: expected at most max_episodes={cfg['max_episodes']} (the log's capacity), "
+            f"got {cfg['episode_budget']}"
+        )
+    if cfg["table_layout"] == "shared" and not cfg["table_size"]:
+        raise ConfigError("static.table_layout: 'shared' needs static.table_size > 0 (the shared table's slots)")
     if cfg["total_steps"] % cfg["steps_per_update"]:
         raise ConfigError(
             f"static.total_steps: expected a multiple of steps_per_update={cfg['steps_per_update']}, "
@@ -207,12 +298,30 @@ def resolve_static(static: dict) -> dict:
 
 
 def make_tile_coder(cfg: dict, env) -> TileCoder:
-    """The tile coder of a resolved static config, over the env's observation box."""
+    """The full-state tile coder of a resolved static config, over the env's observation box
+    (or ``low``/``high``), with ``tiles_per_var`` per variable where given."""
     space = env.observation_space(env.default_params())
     low = cfg["low"] or space.low
     high = cfg["high"] or space.high
+    return coder_of(cfg, low, high, cfg.get("tiles_per_var") or cfg["tiles_per_dim"])
+
+
+def coder_of(cfg: dict, low, high, tiles, table_size=None) -> TileCoder:
+    """A tile coder over [low, high] with ``tiles`` per dim and the config's tilings and table
+    layout (``table_size``: override of ``cfg["table_size"]``, e.g. None for a dense stage)."""
+    n = int(np.size(low))
+    if isinstance(tiles, list | tuple) and len(tiles) != n:
+        raise ConfigError(f"static.tiles_per_var: expected {n} numbers (the state size), got {len(tiles)}")
+    size = cfg["table_size"] if table_size is None else table_size
     return TileCoder(
-        low, high, cfg["tiles_per_dim"], cfg["n_tilings"], cfg["table_size"] or None, cfg["one_dimensional"]
+        low,
+        high,
+        tiles,
+        cfg["n_tilings"],
+        size or None,
+        cfg["one_dimensional"],
+        max_dense=cfg.get("dense_limit", 2**22),
+        shared=cfg.get("table_layout", "per_tiling") == "shared" and bool(size),
     )
 
 
@@ -221,7 +330,7 @@ def resolve_hparams(hparams) -> dict:
     return traced_hparams(hparams, HPARAM_SCHEMA)
 
 
-def resolve_backend(cfg: dict, env) -> str:
+def resolve_backend(cfg: dict, env, algo: str = "qlearning") -> str:
     """ "xla" or "fused" for a resolved static config on the bare ``env``: ``auto`` is fused on a
     GPU where the kernel covers the config (``fused.trainer.unsupported``), else xla;
     ``fused`` raises ConfigError (before anything compiles) where the kernel does not cover it.
@@ -231,7 +340,7 @@ def resolve_backend(cfg: dict, env) -> str:
         return "xla"
     from jaxrl_hrc.algos.fused.trainer import unsupported
 
-    reason = unsupported(cfg, env)
+    reason = unsupported(cfg, env, algo)  # algo: qlearning, drrl or idrrl
     if backend == "fused":
         if reason:
             raise ConfigError(f"static.backend: fused is not available for this config: {reason}")
@@ -251,8 +360,9 @@ def make_trainer(static: dict, env) -> Trainer:
         return make_fused_trainer(cfg, bare)
     train_env = AutoReset(bare)
     coder = make_tile_coder(cfg, bare)
-    qf = LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
+    qf = LinearQ(coder.active_tiles, None, 1.0 / coder.n_active, cfg["terminal_bootstrap"])
     n_actions = bare.action_space(bare.default_params()).n
+    budget = cfg["episode_budget"]
     n_updates = cfg["total_steps"] // cfg["steps_per_update"]
     n_eval = cfg["n_eval_episodes"]
 
@@ -260,8 +370,10 @@ def make_trainer(static: dict, env) -> Trainer:
         dtype = jnp.zeros(()).dtype
         k_reset, key = jax.random.split(key)
         obs, env_state = train_env.reset(k_reset, env_params)
+        shape = (coder.n_features, n_actions)
+        weights, key = initial_weights(key, shape, cfg["initial_weight"], cfg["initial_weight_noise"], dtype)
         return QLearningCarry(
-            weights=jnp.full((coder.n_features, n_actions), cfg["initial_weight"], dtype),
+            weights=weights,
             env_state=env_state,
             obs=obs,
             key=key,
@@ -277,8 +389,11 @@ def make_trainer(static: dict, env) -> Trainer:
 
         def body(c, k):
             weights, env_state, obs, log = c
-            weights, env_state, obs, out = learner_step(qf, train_env, k, weights, env_state, obs, hp, env_params)
-            log = episode_log_step(log, out.reward, out.terminated | out.truncated)
+            active = budget_active(log, budget)
+            weights, env_state, obs, out = learner_step(
+                qf, train_env, k, weights, env_state, obs, hp, env_params, active
+            )
+            log = budget_log_step(log, active, out.reward, out.terminated | out.truncated)
             return (weights, env_state, obs, log), None
 
         c0 = (carry.weights, carry.env_state, carry.obs, carry.log)

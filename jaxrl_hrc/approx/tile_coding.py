@@ -19,6 +19,10 @@ the flat weight table, so the T active tiles of a state never collide with each 
 - hashed (``table_size`` given, or the dense table would exceed ``max_dense`` features):
   slot = MurmurHash3_x86_32(c_{t,0..n-1} as 32-bit words, seed = block number)
   mod table_size. ``hash_collision_rate`` measures how often distinct tiles share a slot.
+- shared (``shared=True``, needs ``table_size``): every tiling of every group hashes into ONE
+  table of ``table_size`` slots (the same hash, seeded by the block number so tilings differ),
+  the layout of Sutton's tiles2 ``tiles(..., memory_size, ...)`` that Curran et al.'s code calls
+  with 128,000 slots per learner. Tiles of different tilings may then collide.
 """
 
 from __future__ import annotations
@@ -43,7 +47,8 @@ class TileCoder:
     ``tiles_per_dim`` (int or per-dim ints): tiles across the box per tiling;
     ``n_tilings`` T; ``table_size``: hashed slots per tiling block (None: dense if it
     fits in ``max_dense`` features); ``one_dimensional``: one group of T 1-D tilings per
-    state variable (García et al. §7.3) instead of T tilings of the full space.
+    state variable (García et al. §7.3) instead of T tilings of the full space; ``shared``:
+    all tilings hash into one table of ``table_size`` slots (module docstring).
     """
 
     low: tuple
@@ -53,8 +58,19 @@ class TileCoder:
     table_size: int | None = None
     one_dimensional: bool = False
     max_dense: int = 2**22
+    shared: bool = False
 
-    def __init__(self, low, high, tiles_per_dim, n_tilings, table_size=None, one_dimensional=False, max_dense=2**22):
+    def __init__(
+        self,
+        low,
+        high,
+        tiles_per_dim,
+        n_tilings,
+        table_size=None,
+        one_dimensional=False,
+        max_dense=2**22,
+        shared=False,
+    ):
         n = int(np.size(low)) if np.ndim(low) else int(np.size(high))
         set_ = lambda k, v: object.__setattr__(self, k, v)
         set_("low", _as_tuple(low, n, float))
@@ -64,6 +80,7 @@ class TileCoder:
         set_("table_size", None if table_size in (None, 0) else int(table_size))
         set_("one_dimensional", bool(one_dimensional))
         set_("max_dense", int(max_dense))
+        set_("shared", bool(shared))
         lo, hi = np.asarray(self.low), np.asarray(self.high)
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
             raise ValueError(f"TileCoder needs finite low < high, got low={self.low}, high={self.high}")
@@ -71,6 +88,8 @@ class TileCoder:
             raise ValueError("tiles_per_dim and n_tilings must be >= 1")
         if self.table_size is not None and self.table_size < 1:
             raise ValueError(f"table_size must be >= 1 or None, got {self.table_size}")
+        if self.shared and self.table_size is None:
+            raise ValueError("a shared table (shared=True) needs table_size")
 
     # ---- static layout -------------------------------------------------------------
     @property
@@ -111,6 +130,8 @@ class TileCoder:
     @property
     def n_features(self) -> int:
         """Size of the flat weight table that ``active_tiles`` indexes."""
+        if self.shared:
+            return self.table_size
         return self.n_tilings * sum(self.slots_per_block)
 
     # ---- traced computations ---------------------------------------------------------
@@ -190,6 +211,8 @@ class TileCoder:
                 k = ((block * (2 * j + 1)) // T).astype(np.int32)  # k_{t,i}: d = c - k_{t,i}
                 local = local + (c - k) * stride
                 stride *= self.tiles_per_dim[i] + 1
+        if self.shared:  # one table for every block: the hash alone places the tile
+            return local
         start = T * sum(self.slots_per_block[:gi])
         return local + (start + block * size).astype(np.int32)
 

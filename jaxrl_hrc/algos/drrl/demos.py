@@ -12,6 +12,12 @@ swimmer demonstrations "represent the best policies found with Q-learning"):
 - ``best``: every state visited by the learner with the highest final training return
   (swimmers have no terminal state, so quality is the return).
 
+Sources (``source``): ``rollout`` (default, below) or ``training``: the states of the
+demonstrators' own ε-greedy training episodes, chosen by length or by return (``criterion``),
+as Curran et al.'s code keeps them (``jaxrl_hrc.algos.drrl.training_demos``). The
+demonstrators run on the env's default params updated by ``env_params`` (e.g. the swimmer's
+1,500-step episodes), for both sources.
+
 Collection is one jitted program: ``n_learners`` Q-learners trained in a ``vmap`` with
 ``jaxrl_hrc.algos.qlearning``, then ``rollout_steps`` ε-greedy steps per learner; the states of
 qualifying episodes are selected in the jit by segment sums over episode ids. The host
@@ -38,10 +44,12 @@ import numpy as np
 
 from envs_mjx.wrappers import AutoReset
 from jaxrl_hrc.algos import qlearning
+from jaxrl_hrc.algos.drrl import training_demos
 from jaxrl_hrc.core.schema import ConfigError, Field, validate
 from jaxrl_hrc.engine.store.atomic import atomic_write_bytes, atomic_write_json
 
 KINDS = ("good", "bad", "random", "best")
+SOURCES = ("rollout", "training")
 
 DEMO_SCHEMA = {
     "kind": Field(str, "random", choices=KINDS, doc="policy the states come from"),
@@ -57,7 +65,15 @@ DEMO_SCHEMA = {
     "bad_length": Field(list, [500, 1000], item_type=int, min=1, doc="bad: goal within [lo, hi] steps"),
     "q_static": Field(dict, {}, doc="qlearning static overrides (tilings, table_size, low, high)"),
     "q_hparams": Field(dict, {}, doc="qlearning hparams of the demonstrators"),
+    "source": Field(str, "rollout", choices=SOURCES, doc="rollouts after training, or the training episodes"),
+    "criterion": Field(str, "length", choices=("length", "return"), doc="good/bad by goal length or by return"),
+    "good_min_return": Field(float, -300.0, doc="criterion return: good if the return is above this"),
+    "bad_return": Field(list, [-1000.0, -500.0], item_type=float, doc="criterion return: bad if lo < return < hi"),
+    "min_length": Field(int, 1, min=1, doc="an episode qualifies only with at least this many states"),
+    "env_params": Field(dict, {}, doc="env params of the demonstrators (default params updated by these)"),
 }
+# keys whose default values are left out of the cache key, so caches made before they existed still match
+_NEW_KEYS = ("source", "criterion", "good_min_return", "bad_return", "min_length", "env_params")
 
 
 class Demos(NamedTuple):
@@ -73,7 +89,23 @@ def resolve_spec(path: str, spec) -> dict:
     lo_hi = spec["bad_length"]
     if len(lo_hi) != 2 or lo_hi[0] > lo_hi[1]:
         raise ConfigError(f"{path}.bad_length: expected [lo, hi] with lo <= hi, got {lo_hi!r}")
+    lo_hi = spec["bad_return"]
+    if len(lo_hi) != 2 or lo_hi[0] > lo_hi[1]:
+        raise ConfigError(f"{path}.bad_return: expected [lo, hi] with lo <= hi, got {lo_hi!r}")
+    if spec["source"] == "training" and spec["kind"] not in ("good", "bad"):
+        raise ConfigError(f"{path}.kind: source 'training' needs kind 'good' or 'bad', got {spec['kind']!r}")
+    if spec["criterion"] == "return" and spec["source"] != "training":
+        raise ConfigError(f"{path}.criterion: 'return' needs source 'training' (rollouts select by length)")
     return spec
+
+
+def demo_params(env, spec: dict):
+    """The demonstrators' env params: the default params updated by ``spec["env_params"]``."""
+    params = env.default_params()
+    unknown = [k for k in spec["env_params"] if not hasattr(params, k)]
+    if unknown:
+        raise ConfigError(f"demos.env_params.{unknown[0]}: not a parameter of {type(params).__name__}")
+    return params.replace(**spec["env_params"])
 
 
 def env_id(env) -> str:
@@ -107,7 +139,7 @@ def collect_fns(env, spec: dict, rollout_steps: int):
     """
     bare = env.env if isinstance(env, AutoReset) else env
     auto = AutoReset(bare)
-    params = bare.default_params()
+    params = demo_params(bare, spec)
     n_actions = bare.action_space(params).n
     kind, n_learners = spec["kind"], spec["n_learners"]
     qf = None
@@ -170,6 +202,8 @@ def collect(env, spec) -> Demos:
     rolls them out; if too few episodes qualify, further rollouts (new keys, same
     learners) are appended, up to ``max_rollouts`` in all."""
     spec = resolve_spec("demos", spec)
+    if spec["source"] == "training":
+        return _collect_training(env, spec)
     n = spec["n_states"]
     steps = spec["rollout_steps"] or max(-(-4 * n // spec["n_learners"]), 1)
     train, rollout = collect_fns(env, spec, steps)
@@ -200,6 +234,24 @@ def collect(env, spec) -> Demos:
         "dtype": str(states.dtype),
         "rollouts": i,
         "rollout_steps": steps,
+        "qualifying_states": have,
+        "mean_episode_length": float(length.mean()),
+    }
+    return Demos(states, length, ep, meta)
+
+
+def _collect_training(env, spec: dict) -> Demos:
+    bare = env.env if isinstance(env, AutoReset) else env
+    q_cfg = qlearning.resolve_static(_q_static(spec, spec["train_steps"]))
+    states, length, ep, have = training_demos.collect_training(bare, spec, q_cfg, demo_params(bare, spec))
+    meta = {
+        "env": env_id(env),
+        "kind": spec["kind"],
+        "count": spec["n_states"],
+        "seed": spec["seed"],
+        "spec": spec,
+        "dtype": str(states.dtype),
+        "source": "training",
         "qualifying_states": have,
         "mean_episode_length": float(length.mean()),
     }
@@ -241,7 +293,9 @@ def get_demos(env, spec) -> Demos:
             )
         return demos._replace(states=demos.states[: spec["n_states"]])
     dtype = str(jnp.zeros(()).dtype)
-    blob = json.dumps({"env": env_id(env), "spec": spec, "dtype": dtype}, sort_keys=True)
+    defaults = {k: DEMO_SCHEMA[k].default for k in _NEW_KEYS}
+    key_spec = {k: v for k, v in spec.items() if not (k in defaults and v == defaults[k])}
+    blob = json.dumps({"env": env_id(env), "spec": key_spec, "dtype": dtype}, sort_keys=True)
     path = cache_dir() / f"{spec['kind']}_{spec['n_states']}_{hashlib.sha256(blob.encode()).hexdigest()[:16]}"
     if path.with_suffix(".npz").exists():
         return load_demos(path)

@@ -17,7 +17,10 @@ from jaxrl_hrc.core.schema import Field
 from jaxrl_hrc.core.trainer import Trainer
 
 STATIC_SCHEMA = dict(
-    qlearning.SHARED_STATIC_SCHEMA, **PROJECTION_SCHEMA, dim=Field(int, 2, min=1, doc="hyperplane dimension d")
+    qlearning.SHARED_STATIC_SCHEMA,
+    **PROJECTION_SCHEMA,
+    dim=Field(int, 2, min=1, doc="hyperplane dimension d"),
+    backend=qlearning.STATIC_SCHEMA["backend"],  # fused: jaxrl_hrc.algos.fused.trainer
 )
 HPARAM_SCHEMA = qlearning.HPARAM_SCHEMA
 
@@ -25,4 +28,10 @@ HPARAM_SCHEMA = qlearning.HPARAM_SCHEMA
 def make_trainer(static: dict, env) -> Trainer:
     cfg = _resolve(static, STATIC_SCHEMA)
     bare = env.env if isinstance(env, AutoReset) else env
-    return make_staged_trainer(cfg, bare, build_stages(cfg, bare, [cfg["dim"]], full=False))
+    fused = qlearning.resolve_backend(cfg, bare, "drrl") == "fused"  # before the demonstrations are collected
+    stages = build_stages(cfg, bare, [cfg["dim"]], full=False)
+    if fused:
+        from jaxrl_hrc.algos.fused.trainer import make_fused_staged_trainer
+
+        return make_fused_staged_trainer(cfg, bare, stages)
+    return make_staged_trainer(cfg, bare, stages)

@@ -21,7 +21,14 @@ of one flat table (static shapes) and every stage's Q is computed and masked by 
 
 Choices: later stages start at weight 0, so the reused sum is their initialisation
 (§3.2 "Q-value reuse as a heuristic for action-value initialization"); ``initial_weight``
-applies to stage 1. Demonstrations are collected (or loaded from the cache or a file) and
+applies to stage 1 (``initial_weight_noise`` is added to every stage's rows, as Curran et
+al.'s code draws each new tile of any stage).
+
+Options for the authors' code (defaults off): ``strict_threshold`` (converged means > the
+threshold), ``reuse_shaping`` (from the second stage on, this is added to the reward that the
+TD target sees when the executed action is the frozen stages' majority greedy action at s_t;
+their ``QTilesReuse::update`` adds -0.1; the logged return stays the env's) and the qlearning
+options ``terminal_bootstrap``, ``initial_weight_noise``, ``episode_budget``. Demonstrations are collected (or loaded from the cache or a file) and
 PCA is fitted on the host when the trainer is built, once per variant (it fixes shapes).
 """
 
@@ -40,19 +47,25 @@ from envs_mjx.wrappers import AutoReset
 from jaxrl_hrc.algos import qlearning
 from jaxrl_hrc.algos.drrl.demos import resolve_spec
 from jaxrl_hrc.algos.drrl.stages import PROJECTION_SCHEMA, Stages, build_stages, check_box, state_size
-from jaxrl_hrc.core.episode_log import EpisodeLog, episode_log_init, episode_log_step
+from jaxrl_hrc.algos.drrl.transfer import Transfer, transfer_init, transfer_step  # noqa: F401 (module API)
+from jaxrl_hrc.core.episode_log import EpisodeLog, episode_log_init
 from jaxrl_hrc.core.schema import ConfigError, Field, traced_hparams, validate
 from jaxrl_hrc.core.trainer import Trainer
 
 STATIC_SCHEMA = dict(
     qlearning.SHARED_STATIC_SCHEMA,
     **PROJECTION_SCHEMA,
+    backend=qlearning.STATIC_SCHEMA["backend"],  # fused: jaxrl_hrc.algos.fused.trainer
     **{
         "dims": Field(list, [], item_type=int, min=1, doc="hyperplane dimensions in order; [] = 1 ... n-1"),
         "unchanged_threshold": Field(float, 0.95, min=0.0, max=1.0, doc="converged: this fraction unchanged (§3.1)"),
         "patience": Field(int, 1, min=1, doc="consecutive converged episodes that end a stage"),
         "min_stage_episodes": Field(int, 10, min=1, doc="episodes a stage runs at least"),
         "max_stage_episodes": Field(int, 0, min=0, doc="force the transfer after this many (0: never)"),
+        "strict_threshold": Field(bool, False, doc="converged: fraction > unchanged_threshold (not >=)"),
+        "reuse_shaping": Field(
+            float, 0.0, doc="reward added in stages after the first when acting as the frozen stages' majority"
+        ),
     },
 )
 HPARAM_SCHEMA = dict(
@@ -73,16 +86,28 @@ def staged_q(weights, rows, stage, shift):
     return reused, q[stage]
 
 
-def staged_linear_q(stages: Stages, weights, stage, shift) -> qlearning.LinearQ:
+def staged_linear_q(stages: Stages, weights, stage, shift, terminal_bootstrap: bool = False) -> qlearning.LinearQ:
     """``LinearQ`` of stage ``stage``: its own tiles learn, the finished ones are a prior."""
     phi = lambda obs: stages.phi(obs)[stage]
     prior = None if len(stages.dims) == 1 else (lambda obs: staged_q(weights, stages.phi(obs), stage, shift)[0])
-    return qlearning.LinearQ(phi, prior, 1.0 / stages.coders[0].n_active)
+    return qlearning.LinearQ(phi, prior, 1.0 / stages.coders[0].n_active, terminal_bootstrap)
 
 
-def reuse_step(qf: qlearning.LinearQ, env, key, weights, env_state, obs, hparams, env_params):
+def majority_action(weights, rows, stage):
+    """The frozen stages' majority greedy action (int32): each stage k < ``stage`` votes for
+    its first-index argmax of Q_k(s, ·), and the most-voted action wins (lowest index on
+    ties), as in Curran et al.'s ``QTilesReuse::compute_action_values``."""
+    q = jnp.sum(weights[rows], axis=1)  # [S, A]
+    n_actions = q.shape[-1]
+    finished = (jnp.arange(rows.shape[0]) < stage)[:, None]
+    votes = jnp.sum(jnp.where(finished, jax.nn.one_hot(jnp.argmax(q, axis=-1), n_actions), 0.0), axis=0)
+    return jnp.argmax(votes).astype(jnp.int32)
+
+
+def reuse_step(qf: qlearning.LinearQ, env, key, weights, env_state, obs, hparams, env_params, active=None, bonus=None):
     """``qlearning.learner_step`` (same keys, same update) that also returns Q(s_t, ·) before
-    and after the update, for the transfer rule.
+    and after the update, for the transfer rule. ``active``: as in ``learner_step``;
+    ``bonus``: (majority action, reward added to the TD target when the action equals it) or None.
 
     After: the T active tiles of (s_t, a_t) each got step·δ and lie in distinct tiling
     blocks, and the reused stages are frozen, so only Q(s_t, a_t) moves, by T·step·δ. We
@@ -92,80 +117,22 @@ def reuse_step(qf: qlearning.LinearQ, env, key, weights, env_state, obs, hparams
     k_act, k_env = jax.random.split(key)
     q_tm1, tiles_tm1 = qf(weights, obs)
     action = qlearning.epsilon_greedy(k_act, q_tm1, hparams["epsilon"])
-    next_obs, env_state, reward, terminated, truncated, info = env.step(k_env, env_state, action, env_params)
+    next_obs, new_state, reward, terminated, truncated, info = env.step(k_env, env_state, action, env_params)
     q_t, _ = qf(weights, info["final_obs"])  # bootstraps through truncation
-    discount = hparams["gamma"] * (1.0 - terminated.astype(q_t.dtype))
-    delta = qlearning.td_error(q_tm1, action, reward.astype(q_t.dtype), discount, q_t)
-    step = jnp.asarray(hparams["alpha"] * qf.step_size * delta, weights.dtype)
-    weights = qlearning.td_update(weights, tiles_tm1, action, delta, hparams["alpha"] * qf.step_size)
+    discount = qlearning.discount_of(qf, hparams["gamma"], terminated, q_t.dtype)
+    target_r = reward.astype(q_t.dtype)
+    if bonus is not None:
+        majority, value = bonus
+        target_r = target_r + jnp.where(action == majority, value, 0.0).astype(q_t.dtype)
+    delta = qlearning.td_error(q_tm1, action, target_r, discount, q_t)
+    size = hparams["alpha"] * qf.step_size
+    if active is not None:
+        size = size * active.astype(q_t.dtype)
+        next_obs, new_state = qlearning.gate(active, (next_obs, new_state), (obs, env_state))
+    step = jnp.asarray(size * delta, weights.dtype)
+    weights = qlearning.td_update(weights, tiles_tm1, action, delta, size)
     q_after = q_tm1.at[action].add(tiles_tm1.shape[0] * step)
-    return weights, env_state, next_obs, qlearning.StepOut(reward, terminated, truncated, delta), q_tm1, q_after
-
-
-# ---- transfer rule -----------------------------------------------------------------
-_TRANSFER_FIELDS = ("stage", "stage_episodes", "streak", "ep_updates", "ep_unchanged")
-
-
-@struct.dataclass
-class Transfer:
-    """The transfer rule's counters, held as one int32[5] vector updated by one op: as five scalar
-    loop-carried values they compile (XLA:GPU, for an H100) to a tiny kernel each per env step,
-    so Swimmer3 IDRRL's step is 39 kernels with the vector and 44 with scalars (the time on a
-    card is not measured).
-
-    ``stage`` current stage; ``stage_episodes`` episodes finished in it; ``streak`` consecutive
-    converged episodes; ``ep_updates`` updates in the running episode; ``ep_unchanged`` of
-    which left the greedy action unchanged.
-    """
-
-    counts: Any  # int32[5], in the order of _TRANSFER_FIELDS
-
-    stage = property(lambda self: self.counts[0])
-    stage_episodes = property(lambda self: self.counts[1])
-    streak = property(lambda self: self.counts[2])
-    ep_updates = property(lambda self: self.counts[3])
-    ep_unchanged = property(lambda self: self.counts[4])
-
-    @classmethod
-    def of(cls, **fields) -> Transfer:
-        return cls(jnp.stack([jnp.asarray(fields[f], jnp.int32) for f in _TRANSFER_FIELDS]))
-
-    def with_counts(self, **fields) -> Transfer:
-        """A copy with the named counters set (``replace`` would set the whole vector)."""
-        return Transfer.of(**{f: fields.get(f, getattr(self, f)) for f in _TRANSFER_FIELDS})
-
-
-def transfer_init() -> Transfer:
-    return Transfer(jnp.zeros((len(_TRANSFER_FIELDS),), jnp.int32))
-
-
-def transfer_step(
-    t: Transfer, unchanged, done, n_stages: int, threshold, patience: int, min_episodes: int, max_episodes: int = 0
-):
-    """Account one update (``unchanged``: greedy action kept) and, if ``done``, the episode.
-
-    Returns ``(transfer, fraction, advanced)``: the episode's unchanged fraction (valid when
-    ``done``) and whether the stage moved on at this step.
-    """
-    updates = t.ep_updates + 1
-    kept = t.ep_unchanged + unchanged.astype(jnp.int32)
-    fraction = kept / updates
-    converged = fraction >= threshold
-    streak = jnp.where(done, jnp.where(converged, t.streak + 1, 0), t.streak)
-    episodes = t.stage_episodes + done.astype(jnp.int32)
-    ready = (streak >= patience) & (episodes >= min_episodes)
-    if max_episodes:
-        ready = ready | (episodes >= max_episodes)
-    advance = done & ready & (t.stage < n_stages - 1)
-    zero = jnp.zeros((), jnp.int32)
-    new = Transfer.of(
-        stage=t.stage + advance.astype(jnp.int32),
-        stage_episodes=jnp.where(advance, zero, episodes),
-        streak=jnp.where(advance, zero, streak),
-        ep_updates=jnp.where(done, zero, updates),
-        ep_unchanged=jnp.where(done, zero, kept),
-    )
-    return new, fraction, advance
+    return weights, new_state, next_obs, qlearning.StepOut(reward, terminated, truncated, delta), q_tm1, q_after
 
 
 # ---- the Trainer -------------------------------------------------------------------
@@ -232,6 +199,7 @@ def _staged_layout(cfg: dict, env, stages: Stages) -> _Layout:
         patience=cfg.get("patience", 1),
         min_episodes=cfg.get("min_stage_episodes", 1),
         max_episodes=cfg.get("max_stage_episodes", 0),
+        strict=cfg.get("strict_threshold", False),
     )
     return _Layout(
         cfg=cfg,
@@ -252,8 +220,11 @@ def _staged_init(lay: _Layout, key, hparams, env_params) -> IDRRLCarry:
     obs, env_state = lay.train_env.reset(k_reset, env_params)
     first = jnp.arange(stages.n_features) < stages.offsets[1]
     never = jnp.full((lay.n_stages - 1, 2), -1, jnp.int32)
+    base = jnp.where(first, cfg["initial_weight"], 0.0).astype(dtype)[:, None]
+    shape = (stages.n_features, lay.n_actions)
+    weights, key = qlearning.initial_weights(key, shape, base, cfg.get("initial_weight_noise", 0.0), dtype)
     return IDRRLCarry(
-        weights=jnp.where(first, cfg["initial_weight"], 0.0).astype(dtype)[:, None].repeat(lay.n_actions, 1),
+        weights=weights,
         env_state=env_state,
         obs=obs,
         key=key,
@@ -270,16 +241,23 @@ def _staged_init(lay: _Layout, key, hparams, env_params) -> IDRRLCarry:
 def _staged_step(lay: _Layout, c: IDRRLCarry, k, hp, env_params) -> IDRRLCarry:
     """One env step of the current stage: the reuse step, the transfer rule, the episode log
     and, when the stage moves on, the switch record."""
-    n_stages = lay.n_stages
+    n_stages, cfg = lay.n_stages, lay.cfg
     stage, shift = c.transfer.stage, hp["reuse_shift"]
-    qf = staged_linear_q(lay.stages, c.weights, stage, shift)
+    qf = staged_linear_q(lay.stages, c.weights, stage, shift, cfg.get("terminal_bootstrap", False))
+    active = qlearning.budget_active(c.log, cfg.get("episode_budget", 0))
+    bonus = None
+    if cfg.get("reuse_shaping", 0.0) and n_stages > 1:
+        value = jnp.where(stage > 0, cfg["reuse_shaping"], 0.0)
+        bonus = (majority_action(c.weights, lay.stages.phi(c.obs), stage), value)
     weights, env_state, obs, out, q_tm1, q_after = reuse_step(
-        qf, lay.train_env, k, c.weights, c.env_state, c.obs, hp, env_params
+        qf, lay.train_env, k, c.weights, c.env_state, c.obs, hp, env_params, active, bonus
     )
     before, after = jnp.argmax(q_tm1), jnp.argmax(q_after)
     done = out.terminated | out.truncated
     transfer, fraction, advanced = transfer_step(c.transfer, before == after, done, **lay.rule)
-    log = episode_log_step(c.log, out.reward, done, extra=(stage, fraction))
+    if active is not None:  # past the budget nothing counts
+        transfer, advanced = qlearning.gate(active, (transfer, advanced), (c.transfer, jnp.zeros((), bool)))
+    log = qlearning.budget_log_step(c.log, active, out.reward, done, extra=(stage, fraction))
     switch = c.switch
     if n_stages > 1:  # DRRL has nothing to record (a scatter into a size-0 array fails)
         sw = jnp.where(advanced, stage, n_stages)  # out of range: dropped
@@ -297,7 +275,9 @@ def _staged_update(lay: _Layout, carry: IDRRLCarry, hparams, env_params) -> IDRR
     i = carry.n_evals
     eval_return = carry.eval_return
     if n_eval:
-        qf = staged_linear_q(lay.stages, carry.weights, carry.transfer.stage, hp["reuse_shift"])
+        qf = staged_linear_q(
+            lay.stages, carry.weights, carry.transfer.stage, hp["reuse_shift"], cfg.get("terminal_bootstrap", False)
+        )
         returns = qlearning.evaluate(qf, lay.bare, k_eval, carry.weights, env_params, n_eval, cfg["eval_max_steps"])
         eval_return = eval_return.at[i].set(returns, mode="drop")
     return carry.replace(
@@ -349,7 +329,12 @@ def make_trainer(static: dict, env) -> Trainer:
     """IDRRL over d = ``dims`` (default 1 ... n-1), then the full state."""
     cfg = resolve_static(static)
     bare = env.env if isinstance(env, AutoReset) else env
+    fused = qlearning.resolve_backend(cfg, bare, "idrrl") == "fused"  # before the demonstrations are collected
     stages = build_stages(cfg, bare, default_dims(cfg, state_size(bare)), full=True)
+    if fused:
+        from jaxrl_hrc.algos.fused.trainer import make_fused_staged_trainer
+
+        return make_fused_staged_trainer(cfg, bare, stages)
     return make_staged_trainer(cfg, bare, stages)
 
 

@@ -3,15 +3,20 @@
 Built on the host when a trainer is made (PCA is fitted once per experiment, so it is
 static): ``get_demos`` collects or loads the demonstrations the static config names,
 ``fit_pca`` fits the hyperplanes, and stage d (a dimension of the projection, or ``"full"``)
-gets a tile coder over ``demo_range`` of the projected demonstrations (the full state
-uses the env box or the config's ``low``/``high``).
+gets a tile coder over ``demo_range`` of the projected demonstrations, or with
+``stage_range: box`` over the range of the projected corners of the full-state box
+(``projection.box_range``: Curran et al.'s code, ``QTilesReuse::compute_all_states``). The
+full state uses the env box or the config's ``low``/``high``, with ``tiles_per_var`` per
+variable where given; projected stages use ``tiles_per_dim`` on each component (their code:
+10 per projected dimension whatever the full stage's resolution).
 
 All stages share one flat weight table [F, A]; stage k owns rows
 ``offsets[k] .. offsets[k+1]``, and ``phi(obs) -> int32[S, T]`` gives every stage's active
 rows at once (T tilings each), so a traced stage index can pick or mask them.
 
 Table sizes: stage d is dense ((tiles + 1)^d slots per tiling) unless ``table_size`` > 0
-and the dense block is larger, in which case it hashes into ``table_size`` slots.
+and the dense block is larger, in which case it hashes into ``table_size`` slots (per tiling,
+or one shared table with ``table_layout: shared``).
 
 Diagnostics (the SRL study eqs. 13-16): for every d = 1 ... n, GTC_mean and KNN-MSE of the
 projection onto the first d components against the demonstrations in standardised units
@@ -30,7 +35,7 @@ import numpy as np
 from jaxrl_hrc.algos import qlearning
 from jaxrl_hrc.algos.drrl import demos as demos_mod
 from jaxrl_hrc.approx.metrics import gtc_mean, knn_mse
-from jaxrl_hrc.approx.projection import PCA, demo_range, fit_pca, project
+from jaxrl_hrc.approx.projection import PCA, box_range, demo_range, fit_pca, project
 from jaxrl_hrc.approx.tile_coding import TileCoder
 from jaxrl_hrc.core.schema import ConfigError, Field
 
@@ -39,6 +44,12 @@ PROJECTION_SCHEMA = {
     "demos": Field(dict, {}, doc="demonstrations (jaxrl_hrc.algos.drrl.demos.DEMO_SCHEMA): kind, n_states, seed, path"),
     "pca_scale": Field(bool, True, doc="standardise each state variable before the SVD"),
     "range_margin": Field(float, 0.05, min=0.0, doc="widen projected demo ranges by this fraction"),
+    "stage_range": Field(
+        str,
+        "demos",
+        choices=("demos", "box"),
+        doc="projected stages' tile box: projected demos (+ range_margin) or projected corners of the state box",
+    ),
     "diag_samples": Field(int, 5_000, min=0, doc="demo states used for GTC / KNN-MSE (0: none)"),
     "knn_k": Field(int, 5, min=1, doc="neighbours k of KNN-MSE"),
 }
@@ -68,10 +79,12 @@ class Stages(NamedTuple):
         return jnp.stack([c.active_tiles(self.features(obs, k)) + self.offsets[k] for k, c in enumerate(self.coders)])
 
 
-def _coder(low, high, cfg: dict, d: int) -> TileCoder:
-    dense = (cfg["tiles_per_dim"] + 1) ** d
-    size = cfg["table_size"] if 0 < cfg["table_size"] < dense else None
-    return TileCoder(low, high, cfg["tiles_per_dim"], cfg["n_tilings"], size, cfg["one_dimensional"])
+def _coder(low, high, cfg: dict, tiles) -> TileCoder:
+    """Stage coder: dense unless ``table_size`` > 0 and smaller than the dense block."""
+    per_dim = np.broadcast_to(np.asarray(tiles), (int(np.size(low)),))
+    dense = int(np.prod(per_dim.astype(float) + 1))
+    size = cfg["table_size"] if 0 < cfg["table_size"] < dense else 0
+    return qlearning.coder_of(cfg, low, high, tiles if np.ndim(tiles) == 0 else list(tiles), table_size=size)
 
 
 def demo_spec(cfg: dict) -> dict:
@@ -125,13 +138,17 @@ def build_stages(cfg: dict, env, dims, full: bool) -> Stages:
         lambda a: jnp.asarray(a, dtype), fit_pca(jnp.asarray(demos.states, dtype), cfg["pca_scale"])
     )
     coders = []
+    # the full-state box (needs finite bounds): for the full stage and for stage_range "box"
+    box = qlearning.make_tile_coder(cfg, env) if full or cfg.get("stage_range") == "box" else None
     for d in dims:
-        lo, hi = demo_range(pca, jnp.asarray(demos.states, dtype), d, cfg["range_margin"])
-        coders.append(_coder(np.asarray(lo), np.asarray(hi), cfg, d))
+        if cfg.get("stage_range", "demos") == "box":
+            lo, hi = box_range(pca, np.asarray(box.low), np.asarray(box.high), d)
+        else:
+            lo, hi = demo_range(pca, jnp.asarray(demos.states, dtype), d, cfg["range_margin"])
+        coders.append(_coder(np.asarray(lo), np.asarray(hi), cfg, cfg["tiles_per_dim"]))
     all_dims = tuple(int(d) for d in dims)
     if full:
-        box = qlearning.make_tile_coder(cfg, env)
-        coders.append(_coder(box.low, box.high, cfg, n))
+        coders.append(_coder(box.low, box.high, cfg, cfg.get("tiles_per_var") or cfg["tiles_per_dim"]))
         all_dims += (n,)
     offsets = tuple(int(o) for o in np.cumsum([0] + [c.n_features for c in coders]))
     diag = diagnostics(pca, demos.states, cfg["diag_samples"], cfg["knn_k"])
