@@ -98,10 +98,13 @@ def env_step(spec: FusedSpec, pos, vel, action, p=None):
         v = v + (push * p["force"] + jnp.cos(3 * x) * -p["gravity"])
         v = jnp.clip(v, -p["max_speed"], p["max_speed"])
         x = jnp.clip(x + v, p["min_position"], p["max_position"])
+        new_pos.append(x)
+        if getattr(spec, "walls", "stop") == "clip":  # MountainCar(walls="clip"): the velocity is kept
+            new_vel.append(v)
+            continue
         stop = (x == p["min_position"]) & (v < 0)
         if spec.n_axes > 1:
             stop = stop | ((x == p["max_position"]) & (v > 0))
-        new_pos.append(x)
         new_vel.append(jnp.where(stop, f32(0.0), v))
     term = jnp.ones(action.shape, bool)
     for x, v in zip(new_pos, new_vel):

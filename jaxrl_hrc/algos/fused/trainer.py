@@ -1,33 +1,31 @@
-"""Tile-coded Q-learning's fused backend as a ``Trainer`` (``static.backend: fused``).
+"""The fused backend of the tile-coded learners as ``Trainer``s (``static.backend: fused``).
 
-``jaxrl_hrc.algos.qlearning.make_trainer`` returns this Trainer when the config's
-``backend`` is ``fused``, or ``auto`` on a GPU, and the kernel covers the config
-(``unsupported`` says why not otherwise). The sweep engine sees only the Trainer protocol
-(``jaxrl_hrc.core.trainer``): one learner per Trainer, vmapped over the batch; chunks,
-checkpoints, resume, NaN flags and the results tables are the same as with ``backend: xla``.
+``qlearning.make_trainer`` returns ``make_fused_trainer``'s Trainer, and ``drrl``/``idrrl``'s
+``make_trainer`` return ``make_fused_staged_trainer``'s, when the config's ``backend`` is
+``fused``, or ``auto`` on a GPU, and the kernel covers the config (``fused.coverage``). The
+sweep engine sees only the Trainer protocol (``jaxrl_hrc.core.trainer``): one learner per
+Trainer, vmapped over the batch; chunks, checkpoints, resume, NaN flags, evaluations and the
+results tables are those of ``backend: xla``, with the same metric names and shapes.
 
-One ``update`` is one kernel launch of ``steps_per_update`` env steps (the kernel of
-``jaxrl_hrc.algos.fused.mountain_car``, whose step ``block_step`` is reused here with two
-additions: the env params enter as a traced vector, so sweeps over env params work, and
-each finished episode is written into a per-learner log of ``max_episodes`` rows inside the
-kernel), followed by ``n_eval_episodes`` greedy evaluation episodes run by
-``qlearning.evaluate`` on the kernel's weights outside the kernel, so evaluation curves are
-the XLA backend's program on the same table layout. Under ``vmap`` (the engine's batch)
-Pallas' batching rule adds a grid axis: one launch runs every learner of the batch.
+One ``update`` is one launch of ``steps_per_update`` env steps (``fused.launch``: a Pallas
+kernel, whose step writes each finished episode into a per-learner log of ``max_episodes``
+rows, and for IDRRL the stage switches), followed by ``n_eval_episodes`` greedy episodes run
+by ``qlearning.evaluate`` on the kernel's table outside the kernel (the XLA backend's
+evaluation, same table layout; IDRRL's through ``idrrl.staged_linear_q`` of the current stage).
 
-Why Pallas (Triton) and not a CUDA kernel behind the XLA FFI: the step is written once in
-JAX (``block_step``) and the same code is the kernel body and, with array gathers, the
-plain-JAX reference the tests compare the kernel with in interpret mode on a CPU; an FFI
-kernel would need a second implementation of the env, the tile coder and the RNG in CUDA,
-a build step (nvcc, a matching CUDA toolkit) on every GPU host, and its equality with the
-reference could only be tested on a GPU. The cost: Triton's tensor shapes must be powers
-of two (actions are padded, tilings must be a power of two) and each scalar state variable
-is its own [block] vector.
+Why Pallas (Triton) and not a CUDA kernel behind the XLA FFI: the step is written once in JAX
+(``fused.program.block_step``) and the same code is the kernel body and, with array gathers,
+the plain-JAX reference the tests compare the kernel with in interpret mode on a CPU; an FFI
+kernel would need a second implementation of the envs, the tile coder, the projection and the
+RNG in CUDA, a build step (nvcc, a matching CUDA toolkit) on every GPU host, and its equality
+with the reference could only be tested on a GPU. The cost: Triton's tensor shapes must be
+powers of two (actions are padded, tilings must be a power of two) and each scalar state
+variable is its own [block] vector.
 
-Random numbers: the kernel's counter-based hash (``fused.spec.hash_uniform``)
-replaces threefry, so a fused run is not bit-identical to an XLA run of the same config;
-``reference`` (``make_fused_trainer(..., impl="reference")``) is the same Trainer with the
-kernel replaced by ``lax.fori_loop`` over ``block_step`` on arrays, and the kernel equals it.
+Random numbers: the counter-based hash of ``fused.spec.hash_uniform`` replaces threefry, so a
+fused run is not bit-identical to an XLA run of the same config (the learning curves agree
+statistically: ``tests/algos/test_qlearning_fused_trainer.py``, ``tests/algos/test_fused_staged.py``);
+``impl="reference"`` is the same Trainer with the kernel replaced by plain JAX.
 """
 
 from __future__ import annotations
@@ -36,370 +34,222 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
-from jaxrl_hrc.algos.fused.mountain_car import _block_vectors, _n_vectors
-from jaxrl_hrc.algos.fused.spec import FusedCarry, FusedSpec, make_spec
-from jaxrl_hrc.algos.fused.step import (
-    ENV_FIELDS,
-    Block,
-    active_tiles,
-    block_of,
-    block_step,
-    env_constants,
-    env_vector,
-    hparams_f32,
-    start_state,
-)
+from jaxrl_hrc.algos.fused.coverage import table_reason, unsupported
+from jaxrl_hrc.algos.fused.envs import env_dict, lanes_for, vector_of
+from jaxrl_hrc.algos.fused.launch import FusedState, make_launch
+from jaxrl_hrc.algos.fused.program import N_RULE, Lanes, Program, Stage, stage_rows
 from jaxrl_hrc.core.episode_log import EpisodeLog
+from jaxrl_hrc.core.schema import ConfigError
 from jaxrl_hrc.core.trainer import Trainer
 
 BACKENDS = ("auto", "xla", "fused")
 
 
-def _is_swimmer(env) -> bool:
-    from envs_mjx.swimmer import Swimmer
-    from envs_mjx.wrappers import DiscreteTorques
-
-    return isinstance(env, DiscreteTorques) and isinstance(env.env, Swimmer)
-
-
-def unsupported(cfg: dict, env) -> str | None:
-    """Why the fused kernel does not cover this resolved qlearning static config on ``env``
-    (the bare env, no AutoReset), or None when it does."""
-    from envs_mjx.mountain_car import MountainCar
-
-    swimmer = _is_swimmer(env)
-    if not (isinstance(env, MountainCar) or swimmer):
-        return f"the fused kernels cover MountainCar2D/3D/4D and discrete-action swimmers only, got {env!r}"
-    if jax.config.jax_enable_x64:
-        return "the fused kernel computes in float32; jax_enable_x64 is on"
-    if cfg["one_dimensional"]:
-        return "one_dimensional tilings are not in the fused kernel"
-    if swimmer and env.env.obs != "angles":
-        return "the fused swimmer kernel observes the angles (obs='angles'), got obs='full'"
-    if swimmer and not (cfg["low"] and cfg["high"]):
-        return "the swimmer's velocities are unbounded: set low/high for its tile coder"
-    if not swimmer and (cfg["low"] or cfg["high"]):
-        return "the fused Mountain Car kernel tiles the observation box: low/high must be [] (unset)"
-    t = cfg["n_tilings"]
-    if t & (t - 1):
-        return f"n_tilings must be a power of two for the fused kernel (Triton shapes), got {t}"
-    try:
-        _spec(cfg, env)
-    except ValueError as err:
-        return str(err)
-    return None
-
-
-def _spec(cfg: dict, env, num_warps: int | None = None):
-    if _is_swimmer(env):
-        from jaxrl_hrc.algos.fused import swimmer as fs
-
-        return fs.make_spec(
-            env,
-            n_seeds=1,
-            n_tilings=cfg["n_tilings"],
-            tiles_per_dim=cfg["tiles_per_dim"],
-            table_size=cfg["table_size"],
-            low=cfg["low"],
-            high=cfg["high"],
-            steps=cfg["steps_per_update"],
-            num_warps=num_warps,
-        )
-    return make_spec(
-        env,
-        env.default_params(),
-        n_seeds=1,
-        n_tilings=cfg["n_tilings"],
-        tiles_per_dim=cfg["tiles_per_dim"],
-        table_size=cfg["table_size"],
-        steps=cfg["steps_per_update"],
-        block=1,
-        num_warps=num_warps or 1,
-    )
-
-
 @struct.dataclass
-class FusedQCarry:
-    """One learner's state: the kernel's carry (leading axis 1), its episode log, evaluations."""
+class FusedLearnerCarry:
+    """One learner's state: the kernel's (leading axis 1), its logs (``Program.n_logs`` arrays),
+    the evaluation key and the evaluations."""
 
-    fused: FusedCarry
-    log_return: jax.Array  # float32[max_episodes]
-    log_length: jax.Array  # int32[max_episodes]
-    log_end: jax.Array  # int32[max_episodes], env steps done when the episode ended
-    key: jax.Array  # evaluation key
+    fused: FusedState
+    logs: tuple
+    key: jax.Array
     eval_return: jax.Array  # [n_updates, n_eval_episodes]
     eval_step: jax.Array  # int32[n_updates]
     n_evals: jax.Array  # int32
 
     @property
-    def weights(self):  # [n_features, n_actions], as QLearningCarry.weights
+    def weights(self):  # [n_features, n_actions], as the XLA carries' weights
         return self.fused.weights[..., 0, :, :]
 
     @property
     def log(self) -> EpisodeLog:
         """The episode log in ``EpisodeLog`` form (the engine's progress bar reads it)."""
-        words = jax.lax.bitcast_convert_type(self.log_return, jnp.int32)
-        rows = jnp.stack([words, self.log_length, self.log_end], axis=-1)
-        f = self.fused
+        cols = self.logs[:5]
+        words = [jax.lax.bitcast_convert_type(c, jnp.int32) if c.dtype == jnp.float32 else c for c in cols]
+        lanes = self.fused.lanes
         return EpisodeLog(
-            rows=rows,
-            count=f.n_episodes[..., 0],
-            running_return=f.ep_return[..., 0],
-            running_length=f.time[..., 0],
-            steps=f.counter.astype(jnp.int32),
+            rows=jnp.stack(words, axis=-1),
+            count=lanes.n_episodes[..., 0],
+            running_return=lanes.ep_return[..., 0],
+            running_length=lanes.time[..., 0],
+            steps=self.fused.counter.astype(jnp.int32),
         )
 
 
-def _kernel_body(spec: FusedSpec, cap: int):
-    """The Pallas kernel of ``_launch_kernel``: ``spec.steps`` steps of one block of seeds, the
-    weights gathered and updated in HBM (atomic adds), finished episodes stored into the log."""
-    from jax.experimental import pallas as pl
-    from jax.experimental.pallas import triton as pltr
-
-    B, k = spec.block, spec.n_axes
-    n_vec = _n_vectors(spec)
-    n_env = len(ENV_FIELDS)
-
-    def kernel(*refs):
-        hp_ref, env_ref, counter_ref, w_in, q_ref, tiles_ref = refs[:6]
-        vec_in = refs[6 : 6 + n_vec]
-        r_in, l_in, e_in = refs[6 + n_vec : 9 + n_vec]
-        w_ref, q_out, tiles_out = refs[9 + n_vec : 12 + n_vec]
-        vec_out = refs[12 + n_vec : 12 + 2 * n_vec]
-        r_ref, l_ref, e_ref = refs[12 + 2 * n_vec :]
-        del w_in, r_in, l_in, e_in  # aliased to the outputs
-        alpha, gamma, epsilon = hp_ref[0], hp_ref[1], hp_ref[2]
-        envp = [env_ref[i] for i in range(n_env)]
-        counter0 = counter_ref[0]
-        seed = pl.program_id(0) * B + jax.lax.broadcasted_iota(jnp.int32, (B,), 0)
-        v = [r[...] for r in vec_in]
-        b = Block(tuple(v[:k]), tuple(v[k : 2 * k]), v[2 * k], q_ref[...], tiles_ref[...], *v[2 * k + 1 :])
-
-        def gather(idx, m):
-            return pltr.load(w_ref.at[idx], mask=m, other=0.0)
-
-        def add(idx, val):
-            pltr.atomic_add(w_ref, (idx,), val)
-
-        def body(i, b):
-            counter = counter0 + i.astype(jnp.uint32)
-
-            def record(done, ret, length):
-                m = done & (b.n_episodes < cap)
-                idx = seed * cap + jnp.minimum(b.n_episodes, cap - 1)
-                pltr.store(r_ref.at[idx], ret, mask=m)
-                pltr.store(l_ref.at[idx], length, mask=m)
-                end = jnp.broadcast_to((counter + jnp.uint32(1)).astype(jnp.int32), length.shape)
-                pltr.store(e_ref.at[idx], end, mask=m)
-
-            return block_step(spec, seed, b, counter, gather, add, alpha, gamma, epsilon, envp, record)
-
-        b = jax.lax.fori_loop(0, spec.steps, body, b)
-        q_out[...] = b.q
-        tiles_out[...] = b.tiles
-        for r, x in zip(vec_out, _block_vectors(b)):
-            r[...] = x
-
-    return kernel
+def _warps(lanes, num_warps):
+    """Warps per program: 16 from 256 padded actions (Swimmer6: 49.1 µs per step at 16 warps vs
+    65.3 at 1, H100, docs/results/raw/learner_step_warps.json), else 1."""
+    ap = 1 << (lanes.n_actions - 1).bit_length()
+    return int(num_warps or (16 if ap >= 256 else 1))
 
 
-def _launch_kernel(spec: FusedSpec, cap: int, interpret: bool):
-    """``launch(fused, hp, envp, log_return, log_length, log_end)`` -> the same after
-    ``spec.steps`` steps, in one Pallas kernel (``interpret``: Pallas' interpreter)."""
-    from jax.experimental import pallas as pl
-    from jax.experimental.pallas import triton as pltr
+def q_program(cfg: dict, env, num_warps: int | None = None) -> Program:
+    """Q-learning: one stage, the library's tile coder over the observation."""
+    from jaxrl_hrc.algos.qlearning import make_tile_coder
 
-    S, B, T, Ap, k = spec.n_seeds, spec.block, spec.n_tilings, spec.padded_actions, spec.n_axes
-    n_vec = _n_vectors(spec)
-    n_env = len(ENV_FIELDS)
-    kernel = _kernel_body(spec, cap)
-    vec_spec = pl.BlockSpec((B,), lambda i: (i,))
-    full = lambda shape: pl.BlockSpec(shape, lambda i: (0,) * len(shape))
-
-    def launch(fused: FusedCarry, hp, envp, log_return, log_length, log_end):
-        w = fused.weights.reshape(-1)
-        vecs = _block_vectors(fused)
-        logs = [log_return, log_length, log_end]
-        q_spec = pl.BlockSpec((B, Ap), lambda i: (i, 0))
-        tiles_spec = pl.BlockSpec((B, T), lambda i: (i, 0))
-        w_spec, log_spec = full(w.shape), full((S * cap,))
-        n_in = 6 + n_vec
-        out = pl.pallas_call(
-            kernel,
-            out_shape=[
-                jax.ShapeDtypeStruct(w.shape, w.dtype),
-                jax.ShapeDtypeStruct(fused.q.shape, jnp.float32),
-                jax.ShapeDtypeStruct(fused.tiles.shape, jnp.int32),
-            ]
-            + [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in vecs]
-            + [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in logs],
-            grid=(S // B,),
-            in_specs=[full((3,)), full((n_env,)), full((1,)), w_spec, q_spec, tiles_spec]
-            + [vec_spec] * n_vec
-            + [log_spec] * 3,
-            out_specs=[w_spec, q_spec, tiles_spec] + [vec_spec] * n_vec + [log_spec] * 3,
-            input_output_aliases={3: 0, n_in: 3 + n_vec, n_in + 1: 4 + n_vec, n_in + 2: 5 + n_vec},
-            compiler_params=pltr.CompilerParams(num_warps=spec.num_warps, num_stages=1),
-            interpret=interpret,
-            name="fused_qlearning_trainer",
-        )(hp, envp, fused.counter[None], w, fused.q, fused.tiles, *vecs, *logs)
-        w, q, tiles, *rest = out
-        v, (lr, ll, le) = rest[:n_vec], rest[n_vec:]
-        new = FusedCarry(
-            w.reshape(fused.weights.shape),
-            tuple(v[:k]),
-            tuple(v[k : 2 * k]),
-            v[2 * k],
-            q,
-            tiles,
-            *v[2 * k + 1 :],
-            counter=fused.counter + jnp.uint32(spec.steps),
-        )
-        return new, lr, ll, le
-
-    return launch
+    lanes = lanes_for(env)
+    coder = make_tile_coder(cfg, env)
+    return Program(
+        lanes, (Stage(coder, 0),), coder.n_features, cfg["steps_per_update"], cfg["max_episodes"],
+        num_warps=_warps(lanes, num_warps),
+    )  # fmt: skip
 
 
-def _launch_reference(spec: FusedSpec, cap: int):
-    """``_launch_kernel``'s launch in plain JAX (a ``lax.fori_loop`` over ``block_step``
-    on arrays): the kernel's specification."""
-    S = spec.n_seeds
-    seed = jnp.arange(S, dtype=jnp.int32)
-
-    def launch(fused: FusedCarry, hp, envp, log_return, log_length, log_end):
-        alpha, gamma, epsilon = hp[0], hp[1], hp[2]
-        envp = [envp[i] for i in range(len(ENV_FIELDS))]
-
-        def body(i, c):
-            w, b, logs = c
-            box = [w, logs]
-            counter = fused.counter + i.astype(jnp.uint32)
-            gather = lambda idx, m: jnp.where(m, box[0][idx], 0.0)
-
-            def add(idx, val):
-                box[0] = box[0].at[idx].add(val)
-
-            def record(done, ret, length):
-                m = done & (b.n_episodes < cap)
-                idx = jnp.where(m, seed * cap + b.n_episodes, S * cap)
-                end = jnp.broadcast_to((counter + jnp.uint32(1)).astype(jnp.int32), length.shape)
-                box[1] = tuple(x.at[idx].set(val, mode="drop") for x, val in zip(box[1], (ret, length, end)))
-
-            b = block_step(spec, seed, b, counter, gather, add, alpha, gamma, epsilon, envp, record)
-            return box[0], b, box[1]
-
-        init = (fused.weights.reshape(-1), block_of(fused), (log_return, log_length, log_end))
-        w, b, (lr, ll, le) = jax.lax.fori_loop(0, spec.steps, body, init)
-        new = FusedCarry(w.reshape(fused.weights.shape), *b, counter=fused.counter + jnp.uint32(spec.steps))
-        return new, lr, ll, le
-
-    return launch
+def staged_program(cfg: dict, env, stages, num_warps: int | None = None) -> Program:
+    """DRRL / IDRRL over ``stages`` (``drrl.stages.Stages``): each projected stage's coder
+    reads P_d·(x − μ)/σ, the last IDRRL stage the observation."""
+    lanes = lanes_for(env)
+    comps = np.asarray(stages.pca.components, np.float32)
+    K = len(stages.dims)
+    st = []
+    for k, (d, coder) in enumerate(zip(stages.dims, stages.coders)):
+        full = stages.full and k == K - 1
+        rows = None if full else tuple(tuple(float(x) for x in r) for r in comps[:d])
+        st.append(Stage(coder, int(stages.offsets[k]), rows))
+    rule = (
+        float(cfg.get("unchanged_threshold", 1.0)),
+        int(cfg.get("patience", 1)),
+        int(cfg.get("min_stage_episodes", 1)),
+        int(cfg.get("max_stage_episodes", 0)),
+    )
+    f = lambda a: tuple(float(x) for x in np.asarray(a, np.float32))
+    return Program(
+        lanes, tuple(st), int(stages.n_features), cfg["steps_per_update"], cfg["max_episodes"], staged=True,
+        rule=rule, mean=f(stages.pca.mean), scale=f(stages.pca.scale), num_warps=_warps(lanes, num_warps),
+    )  # fmt: skip
 
 
-def _mc_init_state(spec: FusedSpec, keys, envv, initial_weight: float) -> FusedCarry:
-    """Weights ``initial_weight`` and a start state (the traced env params' start mode) per seed."""
-    S, A, Ap = spec.n_seeds, spec.n_actions, spec.padded_actions
-    pos, vel = start_state(spec, keys, jnp.uint32(0xFFFFFFFF), env_constants(spec, envv))
-    tiles = active_tiles(spec, pos + vel)
-    weights = jnp.full((S, spec.n_features, A), initial_weight, jnp.float32)
-    q = jax.vmap(lambda w, t: jnp.sum(w[t], axis=0))(weights, tiles)  # Q(s_0, ·) of the initial table
+def init_state(prog: Program, keys, envv, weights) -> FusedState:
+    """A start state per seed (``keys`` uint32[S]; ``envv`` the env params vector) on the
+    initial table ``weights`` [S, F, A]; Q(s_0, ·) is stage 0's."""
+    S, A, Ap = keys.shape[0], prog.n_actions, prog.padded_actions
+    s = prog.env.start(keys, jnp.uint32(0xFFFFFFFF), env_dict(prog.env.fields, envv))
+    tiles = stage_rows(prog, prog.env.obs(s))[0]
+    q = jax.vmap(lambda w, t: jnp.sum(w[t], axis=0))(weights, tiles)
     q = jnp.concatenate([q, jnp.zeros((S, Ap - A), jnp.float32)], axis=1)
     zf, zi = jnp.zeros((S,), jnp.float32), jnp.zeros((S,), jnp.int32)
-    return FusedCarry(weights, pos, vel, zi, q, tiles, keys, zf, zi, zf, jnp.zeros((), jnp.uint32))
+    rule = (zi,) * N_RULE if prog.staged else ()
+    return FusedState(weights, Lanes(tuple(s), zi, keys, zf, zi, zf, rule, q, tiles), jnp.zeros((), jnp.uint32))
 
 
-def make_fused_trainer(cfg: dict, env, impl: str | None = None, num_warps: int | None = None) -> Trainer:
-    """The fused Trainer of a resolved qlearning static config on ``env`` (the bare env:
-    MountainCar, or DiscreteTorques(Swimmer)).
+def _init_logs(prog: Program) -> tuple:
+    cap, f, i = prog.cap, jnp.float32, jnp.int32
+    logs = [jnp.zeros((cap,), f), jnp.zeros((cap,), i), jnp.zeros((cap,), i)]
+    if prog.staged:
+        logs += [jnp.zeros((cap,), i), jnp.zeros((cap,), f)]
+        if prog.n_stages > 1:  # switch step and episode of each stage change (-1: never)
+            logs += [jnp.full((prog.n_stages - 1,), -1, i)] * 2
+    return tuple(logs)
 
-    ``impl``: "kernel" (Pallas on a GPU), "interpret" (the kernel in Pallas' interpreter),
-    "reference" (plain JAX); default "kernel" on a GPU, else "interpret". ``num_warps``: warps
-    per kernel program (default: 1, or 16 for a swimmer of >= 256 padded actions).
-    """
+
+def _trainer(prog: Program, cfg: dict, env, impl, first_rows: int, qf_of, hp_of, extra_metrics) -> Trainer:
+    """The Trainer of ``prog``: ``qf_of(weights, stage, hp)`` -> the ``LinearQ`` evaluated,
+    ``hp_of(hparams)`` -> float32[4], ``extra_metrics(carry)`` -> the learner's own metrics."""
     from jaxrl_hrc.algos import qlearning as ql
 
-    reason = unsupported(cfg, env)
-    if reason:
-        raise ValueError(reason)
     impl = impl or ("kernel" if jax.default_backend() == "gpu" else "interpret")
-    if impl not in ("kernel", "interpret", "reference"):
-        raise ValueError(f"impl must be kernel, interpret or reference, got {impl!r}")
-    spec = _spec(cfg, env, num_warps)
-    cap = cfg["max_episodes"]
-    if _is_swimmer(env):
-        from jaxrl_hrc.algos.fused import swimmer as fs
-        from jaxrl_hrc.algos.fused import swimmer_launch as fsl
+    launch = make_launch(prog, impl)
+    n_updates, n_eval = cfg["total_steps"] // cfg["steps_per_update"], cfg["n_eval_episodes"]
+    rows = jnp.arange(prog.n_features) < first_rows  # the rows that start at initial_weight
 
-        launch = (
-            fsl.launch_reference(spec, cap)
-            if impl == "reference"
-            else fsl.launch_kernel(spec, cap, impl == "interpret")
-        )
-        to_vector = fs.env_vector
-        init_state = lambda keys, envv: fs.init_state(spec, keys, envv, cfg["initial_weight"])
-    else:
-        launch = _launch_reference(spec, cap) if impl == "reference" else _launch_kernel(spec, cap, impl == "interpret")
-        to_vector = env_vector
-        init_state = lambda keys, envv: _mc_init_state(spec, keys, envv, cfg["initial_weight"])
-    coder = ql.make_tile_coder(cfg, env)
-    if coder.n_features != spec.n_features:
-        raise AssertionError("fused and library tile coders differ")  # same box and shape by construction
-    qf = ql.LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
-    n_updates = cfg["total_steps"] // cfg["steps_per_update"]
-    n_eval = cfg["n_eval_episodes"]
-
-    def init(key, hparams, env_params) -> FusedQCarry:
+    def init(key, hparams, env_params) -> FusedLearnerCarry:
         k_fused, key = jax.random.split(key)
-        fused = init_state(jax.random.bits(k_fused, (1,), jnp.uint32), to_vector(env_params))
-        return FusedQCarry(
-            fused=fused,
-            log_return=jnp.zeros((cap,), jnp.float32),
-            log_length=jnp.zeros((cap,), jnp.int32),
-            log_end=jnp.zeros((cap,), jnp.int32),
-            key=key,
-            eval_return=jnp.zeros((n_updates, n_eval), jnp.float32),
-            eval_step=jnp.zeros((n_updates,), jnp.int32),
-            n_evals=jnp.zeros((), jnp.int32),
-        )
+        w0 = jnp.where(rows, jnp.float32(cfg["initial_weight"]), 0.0)[None, :, None]
+        w0 = jnp.broadcast_to(w0, (1, prog.n_features, prog.n_actions))
+        fused = init_state(prog, jax.random.bits(k_fused, (1,), jnp.uint32), vector_of(prog.env.fields, env_params), w0)
+        return FusedLearnerCarry(
+            fused, _init_logs(prog), key, jnp.zeros((n_updates, n_eval), jnp.float32),
+            jnp.zeros((n_updates,), jnp.int32), jnp.zeros((), jnp.int32),
+        )  # fmt: skip
 
-    def update(carry: FusedQCarry, hparams, env_params) -> FusedQCarry:
-        hp = jnp.stack(hparams_f32(ql.resolve_hparams(hparams)))
-        fused, lr, ll, le = launch(
-            carry.fused, hp, to_vector(env_params), carry.log_return, carry.log_length, carry.log_end
-        )
+    def update(carry: FusedLearnerCarry, hparams, env_params) -> FusedLearnerCarry:
+        hp = hp_of(hparams)
+        fused, logs = launch(carry.fused, hp, vector_of(prog.env.fields, env_params), carry.logs)
         key, k_eval = jax.random.split(carry.key)
-        i = carry.n_evals
-        eval_return = carry.eval_return
+        i, eval_return = carry.n_evals, carry.eval_return
         if n_eval:
+            stage = fused.lanes.rule[0][0] if prog.staged else 0
+            qf = qf_of(fused.weights[0], stage, hp)
             returns = ql.evaluate(qf, env, k_eval, fused.weights[0], env_params, n_eval, cfg["eval_max_steps"])
             eval_return = eval_return.at[i].set(returns.astype(jnp.float32), mode="drop")
-        return carry.replace(
-            fused=fused,
-            log_return=lr,
-            log_length=ll,
-            log_end=le,
-            key=key,
-            eval_return=eval_return,
-            eval_step=carry.eval_step.at[i].set(fused.counter.astype(jnp.int32), mode="drop"),
-            n_evals=i + 1,
-        )
+        step = carry.eval_step.at[i].set(fused.counter.astype(jnp.int32), mode="drop")
+        return carry.replace(fused=fused, logs=logs, key=key, eval_return=eval_return, eval_step=step, n_evals=i + 1)
 
-    def metrics(carry: FusedQCarry) -> dict[str, Any]:
-        return {
-            "episode_return": carry.log_return,
-            "episode_length": carry.log_length,
-            "episode_end_step": carry.log_end,
-            "n_episodes": carry.fused.n_episodes[0],
-            "eval_return": carry.eval_return,
-            "eval_step": carry.eval_step,
-            "n_evals": carry.n_evals,
+    def metrics(carry: FusedLearnerCarry) -> dict[str, Any]:
+        out = {
+            "episode_return": carry.logs[0],
+            "episode_length": carry.logs[1],
+            "episode_end_step": carry.logs[2],
+            "n_episodes": carry.fused.lanes.n_episodes[0],
         }
+        if n_eval or not prog.staged:  # IDRRL's XLA metrics have no eval keys without evaluations
+            out.update(eval_return=carry.eval_return, eval_step=carry.eval_step, n_evals=carry.n_evals)
+        return dict(out, **extra_metrics(carry))
 
     return Trainer(
         init=init, update=update, metrics=metrics, n_updates=n_updates, env_steps_per_update=cfg["steps_per_update"]
     )
 
 
-__all__ = ["BACKENDS", "FusedQCarry", "make_fused_trainer", "unsupported"]
+def _impl_check(cfg: dict, env, algo: str):
+    reason = unsupported(cfg, env, algo)
+    if reason:
+        raise ConfigError(f"static.backend: fused is not available for this config: {reason}")
+
+
+def make_fused_trainer(cfg: dict, env, impl: str | None = None, num_warps: int | None = None) -> Trainer:
+    """The fused Trainer of a resolved qlearning static config on the bare ``env``.
+
+    ``impl``: "kernel" (Pallas on a GPU), "interpret" (the kernel in Pallas' interpreter),
+    "reference" (plain JAX); default "kernel" on a GPU, else "interpret". ``num_warps``: warps
+    per kernel program (default: ``_warps``)."""
+    from jaxrl_hrc.algos import qlearning as ql
+
+    _impl_check(cfg, env, "qlearning")
+    prog = q_program(cfg, env, num_warps)
+    coder = prog.stages[0].coder
+    qf = ql.LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
+
+    def hp_of(hparams):
+        h = ql.resolve_hparams(hparams)
+        return jnp.stack([jnp.asarray(h[k], jnp.float32) for k in ("alpha", "gamma", "epsilon")] + [jnp.float32(0.0)])
+
+    return _trainer(prog, cfg, env, impl, prog.n_features, lambda w, s, hp: qf, hp_of, lambda c: {})
+
+
+def make_fused_staged_trainer(cfg: dict, env, stages, impl: str | None = None, num_warps: int | None = None) -> Trainer:
+    """The fused Trainer of DRRL (one projected stage) or IDRRL over ``stages`` on the bare
+    ``env``; ``cfg``: the resolved drrl/idrrl static config. Metrics as
+    ``idrrl.make_staged_trainer``'s (stage per episode, unchanged fraction, switches, PCA
+    diagnostics)."""
+    from jaxrl_hrc.algos.drrl import idrrl
+
+    _impl_check(cfg, env, "drrl" if "dim" in cfg else "idrrl")
+    prog = staged_program(cfg, env, stages, num_warps)
+    reason = table_reason(cfg, env, prog.n_features)
+    if reason:
+        raise ConfigError(f"static.backend: fused is not available for this config: {reason}")
+    diag = {k: jnp.asarray(v) for k, v in stages.diagnostics.items()}
+
+    def qf_of(weights, stage, hp):
+        return idrrl.staged_linear_q(stages, weights, stage, hp[3])
+
+    def hp_of(hparams):
+        h = idrrl.resolve_hparams(hparams)
+        return jnp.stack([jnp.asarray(h[k], jnp.float32) for k in ("alpha", "gamma", "epsilon", "reuse_shift")])
+
+    def extra(c: FusedLearnerCarry) -> dict:
+        none = jnp.zeros((0,), jnp.int32)
+        switch = c.logs[5:7] if prog.n_stages > 1 else (none, none)
+        return dict(
+            episode_stage=c.logs[3], episode_unchanged=c.logs[4], stage=c.fused.lanes.rule[0][0],
+            stage_switch_step=switch[0], stage_switch_episode=switch[1], **diag,
+        )  # fmt: skip
+
+    return _trainer(prog, cfg, env, impl, int(stages.offsets[1]), qf_of, hp_of, extra)
+
+
+__all__ = ["BACKENDS", "FusedLearnerCarry", "make_fused_staged_trainer", "make_fused_trainer", "unsupported"]

@@ -1,0 +1,142 @@
+"""The two programs of a fused ``Program``: the Pallas kernel and its plain-JAX reference.
+
+Both are ``launch(state, hp, envp, logs) -> (state, logs)``: ``prog.steps`` steps of
+``fused.program.block_step`` for every seed of ``state`` (a ``FusedState``), with ``hp`` =
+float32[4] (α, γ, ε, reuse shift), ``envp`` the env params vector (``fused.envs.vector_of``) and
+``logs`` the ``prog.n_logs`` flat log arrays (per seed ``cap`` rows; the switch records
+``n_stages - 1``). The kernel runs one program per block of ``prog.block`` seeds, the table in
+HBM (masked loads, atomic adds), the log rows written by masked stores, everything else in
+registers; under ``vmap`` (the engine's batch of learners) Pallas' batching rule adds a grid
+axis, so one launch runs every learner. The kernel must equal the reference in Pallas'
+interpreter: integers exactly, floats to rounding (``tests/algos/test_fused_staged.py``).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from jaxrl_hrc.algos.fused.envs import env_dict
+from jaxrl_hrc.algos.fused.program import Lanes, Memory, Program, block_step, lanes_of, n_vectors
+
+
+class FusedState(NamedTuple):
+    """Every seed's state between launches: the table float32[S, F, A], the lanes (leading
+    axis S) and the step counter (the RNG counter, uint32[])."""
+
+    weights: jax.Array
+    lanes: Lanes
+    counter: jax.Array
+
+
+def _kernel_body(prog: Program):
+    """The Pallas kernel. Refs: hp, envp, counter, table, q, tiles, the lanes' vectors, the
+    logs (inputs), then the table, q, tiles, vectors and logs (outputs; table and logs aliased)."""
+    from jax.experimental import pallas as pl
+    from jax.experimental.pallas import triton as pltr
+
+    B, n_vec, n_log = prog.block, n_vectors(prog), prog.n_logs
+
+    def kernel(*refs):
+        hp_ref, env_ref, counter_ref, _, q_in, tiles_in = refs[:6]
+        vec_in = refs[6 : 6 + n_vec]
+        outs = refs[6 + n_vec + n_log :]
+        w_ref, q_out, tiles_out = outs[:3]
+        vec_out, log_refs = outs[3 : 3 + n_vec], outs[3 + n_vec :]
+        hp = tuple(hp_ref[i] for i in range(4))
+        p = env_dict(prog.env.fields, [env_ref[i] for i in range(len(prog.env.fields))])
+        counter0 = counter_ref[0]
+        seed = pl.program_id(0) * B + jax.lax.broadcasted_iota(jnp.int32, (B,), 0)
+        mem = Memory(
+            gather=lambda idx, m: pltr.load(w_ref.at[idx], mask=m, other=0.0),
+            add=lambda idx, v: pltr.atomic_add(w_ref, (idx,), v),
+            put=lambda i, idx, v, m: pltr.store(log_refs[i].at[idx], v, mask=m),
+        )
+        b = lanes_of(prog, [r[...] for r in vec_in], q_in[...], tiles_in[...])
+        b = jax.lax.fori_loop(
+            0, prog.steps, lambda i, b: block_step(prog, seed, b, counter0 + i.astype(jnp.uint32), mem, hp, p), b
+        )
+        q_out[...] = b.q
+        tiles_out[...] = b.tiles
+        for r, x in zip(vec_out, b.vectors()):
+            r[...] = x
+
+    return kernel
+
+
+def launch_kernel(prog: Program, interpret: bool = False):
+    """``launch`` as one Pallas (Triton) kernel; ``interpret``: in Pallas' interpreter (CPU)."""
+    from jax.experimental import pallas as pl
+    from jax.experimental.pallas import triton as pltr
+
+    S, B, T, Ap = prog.n_seeds, prog.block, prog.n_tilings, prog.padded_actions
+    n_vec, n_env = n_vectors(prog), len(prog.env.fields)
+    kernel = _kernel_body(prog)
+    full = lambda shape: pl.BlockSpec(shape, lambda i: (0,) * len(shape))
+    vec_spec = pl.BlockSpec((B,), lambda i: (i,))
+    mat_spec = lambda width: pl.BlockSpec((B, width), lambda i: (i, 0))
+
+    def launch(st: FusedState, hp, envp, logs):
+        w = st.weights.reshape(-1)
+        vecs = st.lanes.vectors()
+        tensors = [w, st.lanes.q, st.lanes.tiles] + vecs + list(logs)
+        specs = [full(w.shape), mat_spec(Ap), mat_spec(T)] + [vec_spec] * n_vec + [full(x.shape) for x in logs]
+        n_in = 6 + n_vec
+        aliases = {3: 0, **{n_in + j: 3 + n_vec + j for j in range(len(logs))}}
+        out = pl.pallas_call(
+            kernel,
+            out_shape=[jax.ShapeDtypeStruct(x.shape, x.dtype) for x in tensors],
+            grid=(S // B,),
+            in_specs=[full((4,)), full((n_env,)), full((1,))] + specs,
+            out_specs=specs,
+            input_output_aliases=aliases,
+            compiler_params=pltr.CompilerParams(num_warps=prog.num_warps, num_stages=1),
+            interpret=interpret,
+            name="fused_learner",
+        )(hp, envp, st.counter[None], *tensors)
+        w, q, tiles, *rest = out
+        lanes = lanes_of(prog, rest[:n_vec], q, tiles)
+        return FusedState(w.reshape(st.weights.shape), lanes, st.counter + jnp.uint32(prog.steps)), tuple(rest[n_vec:])
+
+    return launch
+
+
+def launch_reference(prog: Program):
+    """``launch`` in plain JAX (a ``lax.fori_loop`` over ``block_step`` on arrays): the kernel's
+    specification."""
+    seed = jnp.arange(prog.n_seeds, dtype=jnp.int32)
+
+    def launch(st: FusedState, hp, envp, logs):
+        hp = tuple(hp[i] for i in range(4))
+        p = env_dict(prog.env.fields, envp)
+
+        def body(i, c):
+            w, b, logs = c
+            box = [w, list(logs)]
+
+            def add(idx, v):
+                box[0] = box[0].at[idx].add(v)
+
+            def put(j, idx, v, m):
+                box[1][j] = box[1][j].at[jnp.where(m, idx, box[1][j].shape[0])].set(v, mode="drop")
+
+            mem = Memory(gather=lambda idx, m: jnp.where(m, box[0][idx], 0.0), add=add, put=put)
+            b = block_step(prog, seed, b, st.counter + i.astype(jnp.uint32), mem, hp, p)
+            return box[0], b, tuple(box[1])
+
+        w, b, logs = jax.lax.fori_loop(0, prog.steps, body, (st.weights.reshape(-1), st.lanes, tuple(logs)))
+        return FusedState(w.reshape(st.weights.shape), b, st.counter + jnp.uint32(prog.steps)), logs
+
+    return launch
+
+
+def make_launch(prog: Program, impl: str):
+    """``impl``: "kernel" (Pallas on a GPU), "interpret" (the kernel in Pallas' interpreter) or
+    "reference" (plain JAX)."""
+    if impl == "reference":
+        return launch_reference(prog)
+    if impl in ("kernel", "interpret"):
+        return launch_kernel(prog, impl == "interpret")
+    raise ValueError(f"impl must be kernel, interpret or reference, got {impl!r}")

@@ -1,0 +1,303 @@
+"""One fused learner step for a block of seeds, generic over the env and the learner.
+
+``Program`` fixes a fused run: the env's lanes (``fused.envs``), the stages (one tile coder
+each, over the observation or over its projection P·(x − μ)/σ onto a PCA hyperplane), the
+table layout and the episode log. Q-learning is one stage over the observation; DRRL one
+stage over a projection; IDRRL (Curran et al. 2016 §3.1-3.2) stages d = 1 … n-1 and the full
+state, with Q(s, a) = Σ_{k<c} [Q_k(χ_k(s), a) + shift] + Q_c(χ_c(s), a) for the current stage c
+(``jaxrl_hrc.algos.drrl.idrrl.staged_q``'s sum) and the transfer rule of
+``idrrl.transfer_step`` on per-seed counters.
+
+``block_step`` is the body of both programs of ``fused.launch``: the Pallas kernel (table
+reads and adds as masked Triton loads and atomic adds, log rows as masked stores) and the
+plain-JAX reference (the same step on arrays), which the kernel equals in interpret mode.
+It differs from ``idrrl.reuse_step`` in its random numbers (``fused.spec.hash_uniform``) and in
+carrying Q(s, ·) instead of re-reading it: Q(s_{t+1}, ·) is the Q(s', ·) read at step t plus the
+update's effect (inc × tilings where s' and s share a tile, on a_t; only the current stage
+learns), re-read after a reset (the start state, and the stage that may have just moved on: a
+stage only ends with an episode).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxrl_hrc.algos.fused.spec import STREAM_EXPLORE, STREAM_RANDOM_ACTION, STREAM_TIE, hash_uniform, lowbias32
+from jaxrl_hrc.approx.tile_coding import TileCoder
+
+f32 = np.float32
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage's tile coder, its first row in the flat table and its projection
+    (``components``: d rows of n floats; None: the observation itself)."""
+
+    coder: TileCoder
+    offset: int
+    components: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Program:
+    """Static layout of a fused run (hashable). ``rule``: the transfer rule's
+    (threshold, patience, min_episodes, max_episodes); ``staged``: IDRRL/DRRL's counters and
+    log columns (stage, unchanged fraction) and the stage switch records."""
+
+    env: Any  # a lanes adapter of fused.envs
+    stages: tuple
+    n_features: int
+    steps: int  # env steps per launch
+    cap: int  # rows of the episode log per seed
+    staged: bool = False
+    rule: tuple = (1.0, 1, 1, 0)
+    mean: tuple = ()  # the PCA's μ and σ (n floats each) where a stage projects
+    scale: tuple = ()
+    n_seeds: int = 1
+    block: int = 1
+    num_warps: int = 1
+
+    @property
+    def n_actions(self) -> int:
+        return self.env.n_actions
+
+    @property
+    def padded_actions(self) -> int:
+        return 1 << (self.n_actions - 1).bit_length()
+
+    @property
+    def n_tilings(self) -> int:
+        return self.stages[0].coder.n_tilings
+
+    @property
+    def n_stages(self) -> int:
+        return len(self.stages)
+
+    @property
+    def n_logs(self) -> int:
+        """Log arrays: return, length, end step (+ stage, unchanged fraction; + the switch
+        step and episode of each stage change when there are several stages)."""
+        return 3 + (2 if self.staged else 0) + (2 if self.staged and self.n_stages > 1 else 0)
+
+
+N_RULE = 5  # stage, stage_episodes, streak, ep_updates, ep_unchanged (idrrl._TRANSFER_FIELDS)
+
+
+class Lanes(NamedTuple):
+    """A block of seeds' state: [B] vectors, Q(s, ·) [B, A_pad] and the current stage's tiles [B, T]."""
+
+    env: tuple
+    time: jax.Array
+    key: jax.Array
+    ep_return: jax.Array
+    n_episodes: jax.Array
+    return_sum: jax.Array
+    rule: tuple  # N_RULE int32 vectors when staged, else ()
+    q: jax.Array
+    tiles: jax.Array
+
+    def vectors(self) -> list:
+        return [*self.env, self.time, self.key, self.ep_return, self.n_episodes, self.return_sum, *self.rule]
+
+
+def n_vectors(prog: Program) -> int:
+    return prog.env.n_state + 5 + (N_RULE if prog.staged else 0)
+
+
+def lanes_of(prog: Program, v, q, tiles) -> Lanes:
+    """``Lanes`` from its ``vectors()`` list and q, tiles."""
+    n = prog.env.n_state
+    return Lanes(tuple(v[:n]), *v[n : n + 5], tuple(v[n + 5 :]), q, tiles)
+
+
+class Memory(NamedTuple):
+    """The table and the logs: ``gather(idx, mask)``, ``add(idx, values)``, ``put(i, idx, values, mask)``."""
+
+    gather: Any
+    add: Any
+    put: Any
+
+
+def stage_rows(prog: Program, cols) -> list:
+    """Every stage's active rows int32[B, T] (flat-table rows) of the observation ``cols``."""
+    z, out = None, []
+    for st in prog.stages:
+        x = cols
+        if st.components is not None:
+            if z is None:  # (x − μ)/σ, shared by the projected stages
+                z = [(c - f32(m)) / f32(s) for c, m, s in zip(cols, prog.mean, prog.scale)]
+            x = [_dot(z, row) for row in st.components]
+        out.append(st.coder.group_tiles(x) + np.int32(st.offset))
+    return out
+
+
+def _dot(z, row):
+    """Σ_j z_j w_j, left to right (a [B] vector; ``row``: n floats)."""
+    acc = z[0] * f32(row[0])
+    for zj, w in zip(z[1:], row[1:]):
+        acc = acc + zj * f32(w)
+    return acc
+
+
+def row_index(prog: Program, seed, rows):
+    """Flat indices int32[B, T, A_pad] of every action of ``rows`` and the valid-action mask."""
+    A, Ap = prog.n_actions, prog.padded_actions
+    a = jax.lax.broadcasted_iota(jnp.int32, rows.shape + (Ap,), 2)
+    base = (seed[:, None] * prog.n_features + rows) * A
+    return base[:, :, None] + jnp.minimum(a, A - 1), a < A
+
+
+def staged_values(prog: Program, seed, rows, stage, shift, gather, only=None):
+    """Q(s, ·) [B, A_pad]: Σ_{k<stage} (Q_k + shift) + Q_stage (one stage: Q_0); the rows of
+    stages after ``stage`` (and of the seeds outside ``only``) are not read."""
+    total = None
+    for k, r in enumerate(rows):
+        idx, m = row_index(prog, seed, r)
+        if prog.n_stages > 1:
+            m = m & (k <= stage)[:, None, None]
+        if only is not None:
+            m = m & only[:, None, None]
+        qk = jnp.sum(gather(idx, m), axis=1)
+        if prog.n_stages > 1:
+            qk = jnp.where((k < stage)[:, None], qk + shift, qk)
+        total = qk if total is None else total + qk
+    return total
+
+
+def current_rows(rows, stage):
+    """The rows of each seed's current stage: int32[B, T]."""
+    out = rows[0]
+    for k in range(1, len(rows)):
+        out = jnp.where((stage == k)[:, None], rows[k], out)
+    return out
+
+
+def hash_uniform_v(key, counter, stream):
+    """``hash_uniform`` with an array of stream numbers (uint32, broadcast against ``key``)."""
+    h = lowbias32(key ^ (stream * jnp.uint32(0x9E3779B9)))
+    h = lowbias32(h ^ (counter * jnp.uint32(0x85EBCA6B)))
+    return (h >> jnp.uint32(8)).astype(jnp.float32) * jnp.float32(1.0 / (1 << 24))
+
+
+def first_argmax(q, valid):
+    """argmax over the valid actions, ties to the first index (jnp.argmax): int32[B]."""
+    q = jnp.where(valid, q, -jnp.inf)
+    a_idx = jax.lax.broadcasted_iota(jnp.int32, q.shape, 1)
+    best = jnp.max(q, axis=1, keepdims=True)
+    return jnp.min(jnp.where(q == best, a_idx, q.shape[1]), axis=1)
+
+
+def policy(prog: Program, q, key, counter, epsilon, valid):
+    """ε-greedy on ``q`` [B, A_pad]: a uniform action with probability ε, else the argmax over
+    the valid actions with ties broken by hashed noise (one stream per action)."""
+    A, Ap = prog.n_actions, prog.padded_actions
+    a_idx = jax.lax.broadcasted_iota(jnp.int32, q.shape, 1)
+    noise = hash_uniform_v(key[:, None], counter, (a_idx + STREAM_TIE).astype(jnp.uint32))
+    qv = jnp.where(valid, q, -jnp.inf)
+    score = jnp.where((qv == jnp.max(qv, axis=1, keepdims=True)) & valid, noise, -1.0)
+    top = jnp.max(score, axis=1, keepdims=True)
+    greedy = jnp.min(jnp.where(score == top, a_idx, Ap), axis=1)
+    explore = hash_uniform(key, counter, STREAM_EXPLORE) < epsilon
+    rand_a = jnp.minimum((hash_uniform(key, counter, STREAM_RANDOM_ACTION) * f32(A)).astype(jnp.int32), A - 1)
+    return jnp.where(explore, rand_a, greedy)
+
+
+def rule_step(prog: Program, rule: tuple, unchanged, done):
+    """``idrrl.transfer_step`` on [B] counters: returns (counters, unchanged fraction, advanced)."""
+    threshold, patience, min_episodes, max_episodes = prog.rule
+    stage, episodes, streak, updates, kept = rule
+    updates = updates + 1
+    kept = kept + unchanged.astype(jnp.int32)
+    fraction = kept.astype(jnp.float32) / updates.astype(jnp.float32)
+    streak = jnp.where(done, jnp.where(fraction >= f32(threshold), streak + 1, 0), streak)
+    episodes = episodes + done.astype(jnp.int32)
+    ready = (streak >= patience) & (episodes >= min_episodes)
+    if max_episodes:
+        ready = ready | (episodes >= max_episodes)
+    advance = done & ready & (stage < prog.n_stages - 1)
+    zero = jnp.zeros_like(stage)
+    new = (
+        stage + advance.astype(jnp.int32),
+        jnp.where(advance, zero, episodes),
+        jnp.where(advance, zero, streak),
+        jnp.where(done, zero, updates),
+        jnp.where(done, zero, kept),
+    )
+    return new, fraction, advance
+
+
+def _record(prog: Program, mem: Memory, seed, n_episodes, done, values) -> None:
+    """Finished episodes' rows into the per-seed logs (rows past ``cap`` are counted, not stored)."""
+    cap = prog.cap
+    m = done & (n_episodes < cap)
+    idx = seed * cap + jnp.minimum(n_episodes, cap - 1)
+    for i, v in enumerate(values):
+        mem.put(i, idx, v, m)
+
+
+def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> Lanes:
+    """One ε-greedy step with the TD update, the transfer rule (staged), the episode log and
+    auto-reset for a block of seeds ``seed`` int32[B]. ``hp``: (α, γ, ε, reuse shift);
+    ``p``: the env params by name (``fused.envs.env_dict``). Returns the next ``Lanes``."""
+    alpha, gamma, epsilon, shift = hp
+    A, T, K = prog.n_actions, prog.n_tilings, prog.n_stages
+    act_iota = jax.lax.broadcasted_iota(jnp.int32, (seed.shape[0], prog.padded_actions), 1)
+    valid_a = act_iota < A
+    action = policy(prog, b.q, b.key, counter, epsilon, valid_a)
+    is_a = act_iota == action[:, None]
+    state, reward, term = prog.env.step(b.env, action, p)
+    time = b.time + 1
+    trunc = time.astype(jnp.float32) >= p["max_steps"]  # exact: max_steps < 2^24
+    done = trunc if term is None else term | (trunc & ~term)
+    stage = b.rule[0] if prog.staged else None
+    # bootstrap on s' = the final observation (through truncation)
+    rows2 = stage_rows(prog, prog.env.obs(state))
+    q2 = staged_values(prog, seed, rows2, stage, shift, mem.gather)
+    q2_max = jnp.max(jnp.where(valid_a, q2, -jnp.inf), axis=1)
+    q_sa = jnp.sum(jnp.where(is_a, b.q, 0.0), axis=1)
+    boot = q2_max if term is None else jnp.where(term, f32(0.0), q2_max)
+    delta = reward + gamma * boot - q_sa
+    inc = (alpha * f32(1.0 / T)) * delta
+    # Curran et al. 2016 eq. 2 on the T active tiles of (s, a) of the current stage
+    mem.add(
+        (seed[:, None] * prog.n_features + b.tiles) * A + action[:, None], jnp.broadcast_to(inc[:, None], b.tiles.shape)
+    )
+    tiles2 = current_rows(rows2, stage) if K > 1 else rows2[0]
+    shared = jnp.sum((tiles2 == b.tiles).astype(jnp.float32), axis=1)  # tilings where s' and s share a tile
+    q_next = q2 + jnp.where(is_a, (inc * shared)[:, None], 0.0)
+    ep_return = b.ep_return + reward
+    end = jnp.broadcast_to((counter + jnp.uint32(1)).astype(jnp.int32), time.shape)
+    values, rule = [ep_return, time, end], b.rule
+    if prog.staged:  # the greedy action at s before and after the update (idrrl.reuse_step's q_after)
+        q_after = b.q + jnp.where(is_a, (f32(T) * inc)[:, None], 0.0)
+        unchanged = first_argmax(b.q, valid_a) == first_argmax(q_after, valid_a)
+        rule, fraction, advance = rule_step(prog, b.rule, unchanged, done)
+        values += [stage, fraction]
+    _record(prog, mem, seed, b.n_episodes, done, values)
+    if prog.staged and K > 1:  # the step and the episode count at which stage+1 began
+        at = seed * (K - 1) + jnp.minimum(stage, K - 2)
+        mem.put(5, at, end, advance)
+        mem.put(6, at, b.n_episodes + 1, advance)
+    # auto-reset: the start state's rows and Q (read only for the seeds that reset)
+    start = prog.env.start(b.key, counter, p)
+    state = tuple(jnp.where(done, s, x) for s, x in zip(start, state))
+    new_stage = rule[0] if prog.staged else None
+    rows_r = stage_rows(prog, prog.env.obs(state))
+    q_r = staged_values(prog, seed, rows_r, new_stage, shift, mem.gather, only=done)
+    tiles_r = current_rows(rows_r, new_stage) if K > 1 else rows_r[0]
+    return Lanes(
+        env=state,
+        time=jnp.where(done, 0, time),
+        key=b.key,
+        ep_return=jnp.where(done, f32(0.0), ep_return),
+        n_episodes=b.n_episodes + done.astype(jnp.int32),
+        return_sum=b.return_sum + jnp.where(done, ep_return, f32(0.0)),
+        rule=rule,
+        q=jnp.where(done[:, None], q_r, q_next),
+        tiles=jnp.where(done[:, None], tiles_r, tiles2),
+    )
