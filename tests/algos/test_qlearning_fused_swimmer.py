@@ -11,6 +11,8 @@ import envs_mjx
 from jaxrl_hrc.algos import qlearning as ql
 from jaxrl_hrc.algos.fused import swimmer as fs
 from jaxrl_hrc.algos.fused import trainer as fqt
+from jaxrl_hrc.algos.fused.envs import lanes_for
+from jaxrl_hrc.algos.fused.program import stage_rows
 
 HP = dict(alpha=0.1, gamma=0.99, epsilon=0.1)
 
@@ -38,7 +40,7 @@ def _static(n, **kw):
 @pytest.mark.parametrize("n", [3, pytest.param(6, marks=pytest.mark.slow)])
 def test_env_step_matches_the_library(n):
     env, params = envs_mjx.make(f"Swimmer{n}", actions="discrete", solver="scalar")
-    spec = fs.make_spec(env, **{k: v for k, v in _spec_kw(n).items()})
+    lanes = lanes_for(env)
     B = 16
     keys = jax.random.split(jax.random.key(0), B)
     _, states = jax.vmap(lambda k: env.reset(k, params))(keys)
@@ -46,32 +48,36 @@ def test_env_step_matches_the_library(n):
     x = states.x.at[:, 3::2].set(jax.random.uniform(jax.random.key(1), (B, n), minval=-2, maxval=2))
     x = x.at[:, :2].set(jax.random.uniform(jax.random.key(2), (B, 2), minval=-0.5, maxval=0.5))
     states = states.replace(x=x)
-    actions = jax.random.randint(jax.random.key(3), (B,), 0, spec.n_actions)
+    actions = jax.random.randint(jax.random.key(3), (B,), 0, lanes.n_actions)
     obs, nxt, reward, _, _, _ = jax.vmap(lambda s, a: env.step(jax.random.key(0), s, a, params))(states, actions)
     p = fs._p(fs.env_vector(params))
-    vg, th, om, r = fs.env_step(
-        spec, (x[:, 0], x[:, 1]), [x[:, 2 + 2 * i] for i in range(n)], [x[:, 3 + 2 * i] for i in range(n)], actions, p
-    )
-    ours = np.stack([vg[0], vg[1]] + [v for i in range(n) for v in (th[i], om[i])], axis=1)
+    lane_state = (x[:, 0], x[:, 1], *[x[:, 2 + 2 * i] for i in range(n)], *[x[:, 3 + 2 * i] for i in range(n)])
+    s, r, term = lanes.step(lane_state, actions, p)
+    assert term is None  # never terminates
+    ours = np.stack([s[0], s[1]] + [v for i in range(n) for v in (s[2 + i], s[2 + n + i])], axis=1)
     np.testing.assert_allclose(ours, np.asarray(nxt.x), rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(np.asarray(r), np.asarray(reward), rtol=1e-4, atol=1e-6)
     # the tile coder of the kernel is the library's on the observation
-    coder = ql.make_tile_coder(ql.resolve_static(_static(n)), env)
-    lib = jax.vmap(coder.active_tiles)(obs)
-    np.testing.assert_array_equal(np.asarray(fs.active_tiles(spec, th, om)), np.asarray(lib))
+    cfg = ql.resolve_static(_static(n))
+    prog = fqt.q_program(cfg, env)
+    lib = jax.vmap(ql.make_tile_coder(cfg, env).active_tiles)(obs)
+    np.testing.assert_array_equal(np.asarray(stage_rows(prog, lanes.obs(s))[0]), np.asarray(lib))
 
 
-def _spec_kw(n):
-    s = _static(n)
-    return dict(
-        n_seeds=1,
-        n_tilings=s["n_tilings"],
-        tiles_per_dim=s["tiles_per_dim"],
-        table_size=s["table_size"],
-        low=s["low"],
-        high=s["high"],
-        steps=s["steps_per_update"],
-    )
+@pytest.mark.slow
+def test_velocity_reward_is_the_library_s():
+    """``reward="velocity"`` (Curran et al.'s code): Ẋ_G at the end of the step, as the env."""
+    env, params = envs_mjx.make("Swimmer3", actions="discrete", reward="velocity")
+    lanes = lanes_for(env)
+    assert lanes.reward == "velocity"
+    _, state = env.reset(jax.random.key(4), params)
+    a = jnp.array([5])
+    _, nxt, reward, _, _, _ = env.step(jax.random.key(0), state, a[0], params)
+    x = state.x[None]
+    lane_state = (x[:, 0], x[:, 1], *[x[:, 2 + 2 * i] for i in range(3)], *[x[:, 3 + 2 * i] for i in range(3)])
+    _, r, _ = lanes.step(lane_state, a, fs._p(fs.env_vector(params)))
+    np.testing.assert_allclose(np.asarray(r)[0], float(reward), rtol=1e-4, atol=1e-6)
+    assert abs(float(reward) - float(nxt.x[0])) < 1e-6
 
 
 def _run(impl, n, learners=2):

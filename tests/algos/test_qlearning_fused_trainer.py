@@ -109,7 +109,7 @@ def test_backend_resolution():
         (point, {}, "MountainCar"),
         (swimmer, {}, "low/high"),
         (env, dict(one_dimensional=True), "one_dimensional"),
-        (env, dict(low=[-1.2] * 2 + [-0.07] * 2, high=[0.6] * 2 + [0.07] * 2), "low/high"),
+        (env, dict(episode_budget=3), "episode_budget"),  # an option the kernel does not implement
         (env, dict(n_tilings=12), "power of two"),
     ]
     for e, kw, match in cases:

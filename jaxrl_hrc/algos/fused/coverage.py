@@ -27,6 +27,15 @@ IMPLEMENTED = frozenset(
         "eval_max_steps",
         "max_episodes",
         "backend",
+        # the library's tile coder, used as is by the kernel
+        "tiles_per_var",
+        "dense_limit",
+        "table_layout",
+        # Curran et al.'s code options in the kernel (fused.program) or its init (fused.trainer)
+        "terminal_bootstrap",
+        "initial_weight_noise",
+        "strict_threshold",
+        "stage_range",
         # DRRL / IDRRL: the host-side stages (demonstrations, PCA, ranges, diagnostics) ...
         "demos",
         "pca_scale",

@@ -46,8 +46,9 @@ class Stage:
 @dataclass(frozen=True)
 class Program:
     """Static layout of a fused run (hashable). ``rule``: the transfer rule's
-    (threshold, patience, min_episodes, max_episodes); ``staged``: IDRRL/DRRL's counters and
-    log columns (stage, unchanged fraction) and the stage switch records."""
+    (threshold, patience, min_episodes, max_episodes, strict); ``staged``: IDRRL/DRRL's counters
+    and log columns (stage, unchanged fraction) and the stage switch records;
+    ``terminal_bootstrap``: bootstrap through ``terminated`` too (qlearning's static option)."""
 
     env: Any  # a lanes adapter of fused.envs
     stages: tuple
@@ -55,7 +56,8 @@ class Program:
     steps: int  # env steps per launch
     cap: int  # rows of the episode log per seed
     staged: bool = False
-    rule: tuple = (1.0, 1, 1, 0)
+    rule: tuple = (1.0, 1, 1, 0, False)
+    terminal_bootstrap: bool = False
     mean: tuple = ()  # the PCA's μ and σ (n floats each) where a stage projects
     scale: tuple = ()
     n_seeds: int = 1
@@ -209,12 +211,13 @@ def policy(prog: Program, q, key, counter, epsilon, valid):
 
 def rule_step(prog: Program, rule: tuple, unchanged, done):
     """``idrrl.transfer_step`` on [B] counters: returns (counters, unchanged fraction, advanced)."""
-    threshold, patience, min_episodes, max_episodes = prog.rule
+    threshold, patience, min_episodes, max_episodes, strict = prog.rule
     stage, episodes, streak, updates, kept = rule
     updates = updates + 1
     kept = kept + unchanged.astype(jnp.int32)
     fraction = kept.astype(jnp.float32) / updates.astype(jnp.float32)
-    streak = jnp.where(done, jnp.where(fraction >= f32(threshold), streak + 1, 0), streak)
+    converged = fraction > f32(threshold) if strict else fraction >= f32(threshold)
+    streak = jnp.where(done, jnp.where(converged, streak + 1, 0), streak)
     episodes = episodes + done.astype(jnp.int32)
     ready = (streak >= patience) & (episodes >= min_episodes)
     if max_episodes:
@@ -229,6 +232,15 @@ def rule_step(prog: Program, rule: tuple, unchanged, done):
         jnp.where(done, zero, kept),
     )
     return new, fraction, advance
+
+
+def _shared_tiles(prog: Program, rows2, rows):
+    """How many of the updated rows ``rows`` [B, T] are rows of s' (``rows2``): per tiling when
+    each tiling has its own block (a tiling's tiles never meet another's), else every pair
+    (``table_layout: shared``: tiles of different tilings may hash to one slot)."""
+    if not any(st.coder.shared for st in prog.stages):
+        return jnp.sum((rows2 == rows).astype(jnp.float32), axis=1)
+    return jnp.sum((rows2[:, :, None] == rows[:, None, :]).astype(jnp.float32), axis=(1, 2))
 
 
 def _record(prog: Program, mem: Memory, seed, n_episodes, done, values) -> None:
@@ -260,7 +272,7 @@ def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> La
     q2 = staged_values(prog, seed, rows2, stage, shift, mem.gather)
     q2_max = jnp.max(jnp.where(valid_a, q2, -jnp.inf), axis=1)
     q_sa = jnp.sum(jnp.where(is_a, b.q, 0.0), axis=1)
-    boot = q2_max if term is None else jnp.where(term, f32(0.0), q2_max)
+    boot = q2_max if term is None or prog.terminal_bootstrap else jnp.where(term, f32(0.0), q2_max)
     delta = reward + gamma * boot - q_sa
     inc = (alpha * f32(1.0 / T)) * delta
     # Curran et al. 2016 eq. 2 on the T active tiles of (s, a) of the current stage
@@ -268,7 +280,7 @@ def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> La
         (seed[:, None] * prog.n_features + b.tiles) * A + action[:, None], jnp.broadcast_to(inc[:, None], b.tiles.shape)
     )
     tiles2 = current_rows(rows2, stage) if K > 1 else rows2[0]
-    shared = jnp.sum((tiles2 == b.tiles).astype(jnp.float32), axis=1)  # tilings where s' and s share a tile
+    shared = _shared_tiles(prog, tiles2, b.tiles)
     q_next = q2 + jnp.where(is_a, (inc * shared)[:, None], 0.0)
     ep_return = b.ep_return + reward
     end = jnp.broadcast_to((counter + jnp.uint32(1)).astype(jnp.int32), time.shape)

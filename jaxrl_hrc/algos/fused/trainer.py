@@ -94,7 +94,7 @@ def q_program(cfg: dict, env, num_warps: int | None = None) -> Program:
     coder = make_tile_coder(cfg, env)
     return Program(
         lanes, (Stage(coder, 0),), coder.n_features, cfg["steps_per_update"], cfg["max_episodes"],
-        num_warps=_warps(lanes, num_warps),
+        terminal_bootstrap=bool(cfg.get("terminal_bootstrap", False)), num_warps=_warps(lanes, num_warps),
     )  # fmt: skip
 
 
@@ -114,11 +114,13 @@ def staged_program(cfg: dict, env, stages, num_warps: int | None = None) -> Prog
         int(cfg.get("patience", 1)),
         int(cfg.get("min_stage_episodes", 1)),
         int(cfg.get("max_stage_episodes", 0)),
+        bool(cfg.get("strict_threshold", False)),
     )
     f = lambda a: tuple(float(x) for x in np.asarray(a, np.float32))
     return Program(
         lanes, tuple(st), int(stages.n_features), cfg["steps_per_update"], cfg["max_episodes"], staged=True,
         rule=rule, mean=f(stages.pca.mean), scale=f(stages.pca.scale), num_warps=_warps(lanes, num_warps),
+        terminal_bootstrap=bool(cfg.get("terminal_bootstrap", False)),
     )  # fmt: skip
 
 
@@ -157,8 +159,10 @@ def _trainer(prog: Program, cfg: dict, env, impl, first_rows: int, qf_of, hp_of,
 
     def init(key, hparams, env_params) -> FusedLearnerCarry:
         k_fused, key = jax.random.split(key)
-        w0 = jnp.where(rows, jnp.float32(cfg["initial_weight"]), 0.0)[None, :, None]
-        w0 = jnp.broadcast_to(w0, (1, prog.n_features, prog.n_actions))
+        base = jnp.where(rows, jnp.float32(cfg["initial_weight"]), 0.0)[:, None]
+        shape, noise = (prog.n_features, prog.n_actions), cfg.get("initial_weight_noise", 0.0)
+        w0, key = ql.initial_weights(key, shape, base, noise, jnp.float32)  # + U[0, noise) per weight
+        w0 = w0[None]
         fused = init_state(prog, jax.random.bits(k_fused, (1,), jnp.uint32), vector_of(prog.env.fields, env_params), w0)
         return FusedLearnerCarry(
             fused, _init_logs(prog), key, jnp.zeros((n_updates, n_eval), jnp.float32),
