@@ -13,6 +13,8 @@ import importlib
 # kind -> (module, parse function, run function)
 STUDIES = {
     "hrc_suite": ("jaxrl_hrc.studies.hrc.suite_config", "parse_suite", "jaxrl_hrc.studies.hrc.suite", "run_suite"),
+    "srl": ("jaxrl_hrc.studies.srl.config", "parse_srl_study", "jaxrl_hrc.studies.srl.study", "run_srl_study"),
+    "keepaway": ("jaxrl_hrc.studies.keepaway.config", "parse", "jaxrl_hrc.studies.keepaway.study", "run"),
 }
 
 

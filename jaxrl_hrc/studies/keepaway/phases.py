@@ -1,0 +1,123 @@
+"""The study's phases before and during learning: random play, VQQL's codebooks and replay,
+2SRL's trees, and the lockstep training of every value-based and benchmark variant.
+
+``run_curves`` plays ``n_points`` equal stretches of training; each is one compiled chunk
+(``play.make_chunk``), so the host sees a learning-curve point per chunk, can report
+progress and can stop early at a wall-clock budget (the hours actually played are kept).
+"""
+
+from __future__ import annotations
+
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxrl_hrc.approx.vq import kmeans
+from jaxrl_hrc.studies.keepaway import learners, play, trees
+
+CYCLES_PER_HOUR = 36_000  # 100 ms server cycles
+
+
+def cycles_for(hours: float, n_points: int) -> int:
+    """Cycles per curve point for ``hours`` of play in ``n_points`` points (at least 1)."""
+    return max(1, int(round(hours * CYCLES_PER_HOUR / n_points)))
+
+
+def run_curves(env, params, key, variants, n_points: int, cycles: int, max_wall_s: float = 0.0, progress=None):
+    """Train ``variants`` [(learner, lps stacked over its runs, episodes [R])] in lockstep.
+
+    Returns (lps per variant, summed durations [points, G], episodes [points, G], games,
+    wall s), G the variants' runs one after another; fewer points than asked if
+    ``max_wall_s`` (compiles included) ran out.
+    """
+    counts = [int(np.shape(ep)[0]) for _, _, ep in variants]
+    chunk = play.make_chunk(env, params, [v[0] for v in variants], counts, cycles)
+    k_games, key = jax.random.split(key)
+    episodes = jnp.concatenate([jnp.asarray(ep, jnp.int32) for _, _, ep in variants])
+    games = play.new_games(env, params, k_games, sum(counts), episodes)
+    lps = tuple(v[1] for v in variants)
+    dsums, cnts, t0 = [], [], time.perf_counter()
+    for p in range(n_points):
+        key, k = jax.random.split(key)
+        games, lps, dsum, cnt = chunk(k, games, lps)
+        dsums.append(np.asarray(dsum))
+        cnts.append(np.asarray(cnt))
+        wall = time.perf_counter() - t0
+        if progress:
+            progress(f"point {p + 1}/{n_points}: {cnts[-1].sum()} episodes, {wall:.0f} s")
+        if max_wall_s and wall > max_wall_s and p + 1 < n_points:
+            break
+    return lps, np.stack(dsums), np.stack(cnts), games, time.perf_counter() - t0
+
+
+def explore(env, params, key, runs: int, hours: float, capacity: int, n_points: int):
+    """Random play (every keeper random), recording each keeper's tuples: (buffer [R, ...], curve)."""
+    rec = learners.recorder(env.n_keepers)
+    buf0 = learners.recorder_init(env.n_keepers, env.n_features, capacity)
+    buf = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (runs,) + x.shape), buf0)
+    cycles = cycles_for(hours, n_points)
+    (buf,), dsum, cnt, games, _ = run_curves(env, params, key, [(rec, buf, np.zeros(runs))], n_points, cycles)
+    return buf, dsum, cnt, np.asarray(games.episodes), cycles
+
+
+def vqql_params(key, buf, n_centroids: int, n_actions: int, iters: int):
+    """Per run and keeper: standardisation and a GLA codebook of its random-play states, zero Q.
+
+    Every keeper is fitted on the same number of tuples (the fewest any keeper stored, in
+    collection order), so one compiled k-means serves all of them.
+    """
+    n_min = int(np.min(np.asarray(buf["n"])))
+    if n_min < n_centroids:
+        raise ValueError(f"vqql: a keeper stored {n_min} tuples, fewer than n_centroids={n_centroids}")
+    x = buf["s"][:, :, :n_min]  # [R, N, M, F]
+    mean = jnp.mean(x, axis=2)
+    std = jnp.maximum(jnp.std(x, axis=2), 1e-6)
+    z = (x - mean[:, :, None]) / std[:, :, None]
+    r, n = z.shape[:2]
+    keys = jax.random.split(key, r * n).reshape(r, n, -1)
+    fit = jax.jit(jax.vmap(jax.vmap(lambda k, d: kmeans(k, d, n_centroids, iters).centroids)))
+    q = jnp.zeros((r, n, n_centroids, n_actions), x.dtype)
+    return {"centroids": fit(keys, z), "mean": mean, "std": std, "q": q}
+
+
+def replay(learner, lps, buf):
+    """One Q-learning pass over every keeper's stored tuples in collection order (Table 1 step 4)."""
+    cap = buf["a"].shape[-1]
+
+    def one_run(lp, b):
+        def body(lp, i):
+            for k in range(b["a"].shape[0]):
+                mask = i < b["n"][k]
+                lp = learner.learn(
+                    lp, k, b["s"][k, i], b["a"][k, i], b["r"][k, i], b["s2"][k, i], b["terminal"][k, i], mask
+                )
+            return lp, None
+
+        return jax.lax.scan(body, lp, jnp.arange(cap))[0]
+
+    return jax.jit(jax.vmap(one_run))(lps, buf)
+
+
+def srl2_params(buf, kind: str, n_actions: int, cfg: dict, gamma: float, progress=None):
+    """ISQL trees per run and keeper (host, scikit-learn) as stacked leaf boxes and Q tables."""
+    runs, n_keepers, _, f = np.shape(buf["s"])
+    opts = dict(
+        n_classes=cfg["n_classes"], min_samples_leaf=cfg["min_samples_leaf"], max_leaf_nodes=cfg["max_leaf_nodes"]
+    )
+    out = {"lo": [], "hi": [], "q": []}
+    leaves = []
+    for r in range(runs):
+        per = [
+            trees.isql(learners.tuples_of(buf, r, k), n_actions, kind, cfg["iters"], cfg["alpha"], gamma, **opts)
+            for k in range(n_keepers)
+        ]
+        arrays = [trees.table_arrays(models, cfg["max_leaf_nodes"], f) for models in per]
+        leaves.append([[len(m.values) for m in models] for models in per])
+        for name, i in (("lo", 0), ("hi", 1), ("q", 2)):
+            out[name].append(np.stack([a[i] for a in arrays]))
+        if progress:
+            progress(f"srl2_{kind}: run {r + 1}/{runs} trees fitted")
+    lp = {k: jnp.asarray(np.stack(v), jnp.float32) for k, v in out.items()}
+    return lp, np.asarray(leaves)

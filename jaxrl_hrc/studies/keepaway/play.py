@@ -1,0 +1,193 @@
+"""Keepers that learn independently, one server cycle at a time, vmapped over games (García et al. §7.1).
+
+A ``Learner`` is the keepaway framework's ``SMDPAgent`` (``startEpisode`` / ``step`` /
+``endEpisode``) written as pure functions over the stacked parameters of all N keepers of a
+game (leading axis N: keeper i of the game learns only in row i):
+
+- ``act(params, k, key, obs, last_action, explore) -> action``: keeper ``k`` (traced) has
+  the ball and chooses; ``explore`` is the ε-greedy exploration probability;
+- ``learn(params, k, s, a, r, s2, terminal, mask) -> params``: keeper ``k``'s update for its
+  previous decision (s, a), reward r (seconds since that decision), next decision state s2,
+  done only where ``mask`` (no-op elsewhere, so it can run every cycle inside ``vmap``).
+
+The game loop (``game_cycle``) gives a keeper its reward when it decides again
+(``step``: learn on the last decision, then act) and every keeper that decided in the
+episode its last reward when the episode ends (``endEpisode``: a terminal update, no
+bootstrap). Rewards are the time since that keeper's own last decision (§7.1,
+r_i = t_i - t_{i-1}), in seconds (cycles x 0.1 s: with γ = 1 and zero-initialised values a
+constant reward scale changes no choice). Exploration follows §7.1: the probability of a
+greedy action rises from 0 by ``anneal`` (0.0001) per episode the game has played.
+
+Every game of a batch simulates every cycle (a new episode starts in the cycle after one
+ends), so a batch advances in lockstep; ``lockstep_chunk`` runs several variants (each
+its own learner over its own runs) in one program, so the soccer-server cycle, the costly
+part, is one vmapped computation over all of their games. An episode's duration is the
+time from its start (placement, ``KeepawayRef::resetField``) to its end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+
+class Learner(NamedTuple):
+    """Pure-function SMDP agent over the stacked parameters of a game's N keepers."""
+
+    name: str
+    act: Callable
+    learn: Callable
+    anneal: float = 0.0  # greedy probability gained per episode; 0 = ``explore`` is always 0
+
+
+@struct.dataclass
+class Game:
+    s: object  # KeepawayState
+    obs: jax.Array  # [N, F] each keeper's last decision state
+    act: jax.Array  # int32[N] its last action, -1 before its first decision of the episode
+    episodes: jax.Array  # int32, finished episodes
+    cycles: jax.Array  # int32, cycles simulated (training time)
+
+
+def new_game(env, params, key, episodes=0) -> Game:
+    s = env.initial_state(key, params)
+    n, f = env.n_keepers, env.n_features
+    return Game(
+        s,
+        jnp.zeros((n, f), s.pos.dtype),
+        jnp.full((n,), -1, jnp.int32),
+        jnp.asarray(episodes, jnp.int32),
+        jnp.zeros((), jnp.int32),
+    )
+
+
+class Decision(NamedTuple):
+    holder: jax.Array  # int32, the keeper closest to the ball
+    has: jax.Array  # bool, within its kickable distance
+    decide: jax.Array  # bool, it chooses a macro-action this cycle
+    obs: jax.Array  # [F] its Table 4 state
+    reward: jax.Array  # seconds since its last decision
+
+
+def pending(env, params, g: Game) -> Decision:
+    """Who has the ball and whether that keeper decides this cycle (no learning)."""
+    s = g.s
+    h, has = env.holder(s, params)
+    decide = has & ~env.follows_through(s, h, has)
+    obs = env.observe(s.replace(decider=h), params)
+    reward = ((s.cycle - s.last_decision[h]) * params.seconds_per_cycle).astype(obs.dtype)
+    return Decision(h, has, decide, obs, reward)
+
+
+def choose(learner: Learner, lp, g: Game, d: Decision, key):
+    """``step``/``startEpisode`` of the deciding keeper: (params, action to execute)."""
+    h = d.holder
+    started = g.act[h] >= 0
+    lp = learner.learn(lp, h, g.obs[h], jnp.maximum(g.act[h], 0), d.reward, d.obs, False, d.decide & started)
+    explore = jnp.clip(1.0 - learner.anneal * g.episodes, 0.0, 1.0) if learner.anneal > 0 else 0.0
+    a = learner.act(lp, h, key, d.obs, g.act[h], explore)
+    action = jnp.where(d.decide, a, g.s.last_action[h]).astype(jnp.int32)
+    return lp, action
+
+
+def advance(env, params, g: Game, d: Decision, action, key):
+    """One server cycle after the choice: (game, ended, terminated, duration s, end rewards [N])."""
+    k_cyc, k_new = jax.random.split(key)
+    s, h = g.s, d.holder
+    s = s.replace(last_decision=jnp.where(d.decide, s.last_decision.at[h].set(s.cycle), s.last_decision))
+    obs = jnp.where(d.decide, g.obs.at[h].set(d.obs), g.obs)
+    act = jnp.where(d.decide, g.act.at[h].set(action), g.act)
+    nxt = env.cycle(k_cyc, s, params, h, d.has, action)
+    spc = params.seconds_per_cycle
+    ended = nxt.terminal | (nxt.cycle >= params.max_cycles)
+    end_r = ((nxt.cycle - s.last_decision) * spc).astype(obs.dtype)
+    duration = (nxt.cycle * spc).astype(obs.dtype)
+    played = Game(nxt, obs, act, g.episodes, g.cycles + 1)
+    fresh = new_game(env, params, k_new, g.episodes + 1)
+    fresh = fresh.replace(cycles=played.cycles)
+    out = jax.tree_util.tree_map(lambda a, b: jnp.where(ended, a, b), fresh, played)
+    return out, played, ended, nxt.terminal, duration, end_r
+
+
+def finish(learner: Learner, lp, played: Game, terminated, end_r):
+    """``endEpisode`` of every keeper that decided in the episode: a terminal update."""
+    zeros = jnp.zeros_like(played.obs[0])
+    for j in range(played.act.shape[0]):
+        mask = terminated & (played.act[j] >= 0)
+        lp = learner.learn(lp, j, played.obs[j], jnp.maximum(played.act[j], 0), end_r[j], zeros, True, mask)
+    return lp
+
+
+def game_cycle(env, params, learner: Learner, key, g: Game, lp):
+    """One cycle of one game with its learner: (game, params, ended, duration s)."""
+    k_act, k_adv = jax.random.split(key)
+    d = pending(env, params, g)
+    lp, action = choose(learner, lp, g, d, k_act)
+    g, played, ended, terminated, duration, end_r = advance(env, params, g, d, action, k_adv)
+    return g, finish(learner, lp, played, terminated, end_r), ended, duration
+
+
+def _slices(counts):
+    start, out = 0, []
+    for c in counts:
+        out.append(slice(start, start + c))
+        start += c
+    return out
+
+
+def lockstep_cycle(env, params, learners, counts, key, games: Game, lps):
+    """One cycle of every game: ``games`` stacked [sum(counts)], variant v owns ``counts[v]``
+    consecutive games and ``lps[v]`` (stacked over them). Returns (games, lps, ended, duration)."""
+    total = sum(counts)
+    k_act, k_adv = jax.random.split(key)
+    ka, kd = jax.random.split(k_act, total), jax.random.split(k_adv, total)
+    d = jax.vmap(lambda g: pending(env, params, g))(games)
+    take = lambda tree, sl: jax.tree_util.tree_map(lambda x: x[sl], tree)
+    new_lps, actions = [], []
+    for learner, lp, sl in zip(learners, lps, _slices(counts)):
+        lp, a = jax.vmap(lambda p, g, dd, k, L=learner: choose(L, p, g, dd, k))(
+            lp, take(games, sl), take(d, sl), ka[sl]
+        )
+        new_lps.append(lp)
+        actions.append(a)
+    step = jax.vmap(lambda g, dd, a, k: advance(env, params, g, dd, a, k))
+    games, played, ended, terminated, duration, end_r = step(games, d, jnp.concatenate(actions), kd)
+    out = []
+    for learner, lp, sl in zip(learners, new_lps, _slices(counts)):
+        fin = jax.vmap(lambda p, pl, t, r, L=learner: finish(L, p, pl, t, r))
+        args = (lp, take(played, sl), terminated[sl], end_r[sl])
+        # episodes end in few cycles: a real branch (its predicate is outside the vmap) skips
+        # the terminal updates in the others
+        out.append(jax.lax.cond(jnp.any(terminated[sl]), fin, lambda p, *_: p, *args))
+    return games, tuple(out), ended, duration
+
+
+def make_chunk(env, params, learners, counts, n_cycles: int):
+    """jit(key, games, lps) -> (games, lps, summed episode durations [G], episodes ended [G])
+    over ``n_cycles`` lockstep cycles (one point of a learning curve)."""
+    learners, counts = tuple(learners), tuple(int(c) for c in counts)
+
+    def body(carry, key):
+        games, lps, dsum, cnt = carry
+        games, lps, ended, duration = lockstep_cycle(env, params, learners, counts, key, games, lps)
+        return (games, lps, dsum + jnp.where(ended, duration, 0.0), cnt + ended), None
+
+    @jax.jit
+    def chunk(key, games, lps):
+        total = sum(counts)
+        zeros = jnp.zeros((total,), games.obs.dtype)
+        init = (games, lps, zeros, jnp.zeros((total,), jnp.int32))
+        (games, lps, dsum, cnt), _ = jax.lax.scan(body, init, jax.random.split(key, n_cycles))
+        return games, lps, dsum, cnt
+
+    return chunk
+
+
+def new_games(env, params, key, n: int, episodes=None) -> Game:
+    """``n`` fresh games stacked (``episodes``: int32[n] already played, e.g. in a first phase)."""
+    episodes = jnp.zeros((n,), jnp.int32) if episodes is None else jnp.asarray(episodes, jnp.int32)
+    return jax.vmap(lambda k, e: new_game(env, params, k, e))(jax.random.split(key, n), episodes)
