@@ -10,6 +10,7 @@ _ALGORITHMS = {
     "drrl": "jaxrl_hrc.algos.drrl.drrl",
     "idrrl": "jaxrl_hrc.algos.drrl.idrrl",
     "ppo": "jaxrl_hrc.algos.ppo",
+    "dqn": "jaxrl_hrc.algos.dqn",
     "vqql": "jaxrl_hrc.algos.vqql",
     "evolution": "jaxrl_hrc.algos.evolution",
 }

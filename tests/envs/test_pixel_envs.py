@@ -133,20 +133,20 @@ def test_two_targets_phase_and_line_target():
 )
 def test_ground_truth_state_obs_and_spaces(name, k, k_fixed, n_actions):
     env, params = envs_mjx.make(name, obs="state")
-    obs, state = env.reset(jax.random.key(3), params)
+    obs, state = jax.jit(env.reset)(jax.random.key(3), params)
     assert obs.shape == (k,) and obs.dtype == jnp.float32 and env.ground_truth_dim == k
     np.testing.assert_array_equal(obs, env.ground_truth(state))
     assert env.action_space(params).n == n_actions and env.observation_space(params).shape == (k,)
     fixed, _ = envs_mjx.make(name, obs="state", random_target=False)
-    assert fixed.reset(jax.random.key(3), params)[0].shape == (k_fixed,) == (fixed.ground_truth_dim,)
+    assert jax.eval_shape(fixed.reset, jax.random.key(3), params)[0].shape == (k_fixed,) == (fixed.ground_truth_dim,)
     pix, _ = envs_mjx.make(name, image_size=16)
     assert pix.observation_space(params).shape == (16, 16, 3)
-    assert pix.observation_space(params).contains(np.asarray(pix.reset(jax.random.key(3), params)[0]))
+    assert pix.observation_space(params).contains(np.asarray(jax.jit(pix.reset)(jax.random.key(3), params)[0]))
 
 
 def test_reset_distribution_matches_the_toolbox():
     env, params = envs_mjx.make("MobileRobot2D", obs="state")
-    gt = np.asarray(jax.vmap(lambda k: env.reset(k, params)[0])(jax.random.split(jax.random.key(0), 2000)))
+    gt = np.asarray(jax.jit(jax.vmap(lambda k: env.reset(k, params)[0]))(jax.random.split(jax.random.key(0), 2000)))
     car, target = gt[:, :2], gt[:, 2:]
     assert car.min() >= 2 - 4 / 3 and car.max() <= 2 + 4 / 3 and car.min() < 0.75 and car.max() > 3.25
     assert target.min() >= 0.4 and target.max() <= 3.6 and target.min() < 0.45 and target.max() > 3.55
@@ -173,9 +173,8 @@ def small_envs():
     return {name: envs_mjx.make(name, image_size=12) for name in NAMES}
 
 
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=pytest.mark.slow) if n != "MobileRobot2DTwoTargets" else n for n in NAMES]
-)
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
 def test_jit_matches_no_jit_and_vmap_matches_single(small_envs, name):
     env, params = small_envs[name]
 
@@ -197,6 +196,22 @@ def test_jit_matches_no_jit_and_vmap_matches_single(small_envs, name):
     np.testing.assert_array_equal(v_obs[0], obs)
     np.testing.assert_allclose(v_gt[0], gt, atol=1e-6)
     assert obs.shape == (3, 12, 12, 3)
+
+
+def test_vmap_matches_single_steps(small_envs):
+    env, params = small_envs["MobileRobot2DTwoTargets"]
+
+    def one(key, action):
+        obs, s = env.reset(key, params)
+        obs, s, r, *_ = env.step(key, s, action, params)
+        return obs, r, env.ground_truth(s)
+
+    keys, actions = jax.random.split(jax.random.key(2), 3), jnp.array([0, 1, 3])
+    batched = jax.jit(jax.vmap(one))(keys, actions)
+    single = jax.jit(one)
+    for i in range(3):
+        for a, b in zip(batched, single(keys[i], actions[i])):
+            np.testing.assert_array_equal(a[i], b)
 
 
 def test_bad_options_are_rejected_before_building():
