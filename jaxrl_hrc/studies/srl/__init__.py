@@ -1,0 +1,1 @@
+"""The state-representation study of Ren et al. 2021 (Tables 3-5), config kind ``srl``."""
