@@ -22,6 +22,11 @@ if [ -d .whl ] && ! python3 -c "import sklearn" 2>/dev/null; then
     scikit-learn joblib threadpoolctl narwhals > "$OUT/logs/pip.log" 2>&1
   export PYTHONPATH=$OUT/site:$PYTHONPATH
 fi
+SKIP=""
+if ! python3 -c "import sklearn" 2>> "$OUT/logs/pip.log"; then  # 2SRL cannot run: the others still do
+  echo "scikit-learn missing: srl2_m5 and srl2_j48 left out" | tee -a "$OUT/jobs.txt"
+  SKIP="--set variants=[random,always_hold,hand_coded,cmac,vqql,evolution]"
+fi
 CONFIG=${CONFIG:-configs/keepaway.yaml}
 TD_WALL=${TD_WALL:-170}
 EVO_WALL=${EVO_WALL:-70}
@@ -31,7 +36,7 @@ job sweep "$ALL" "$GPU" python3 scripts/bench/keepaway.py --policies hand_coded 
 wait
 # shellcheck disable=SC2086  # SET is a list of --set options
 job comparison "$ALL" "$GPU" python3 -m jaxrl_hrc.engine.cli run "$CONFIG" --out "$OUT/comparison" \
-  --set max_wall_s="$TD_WALL" --set evolution.max_wall_s="$EVO_WALL" ${SET:-}
+  --set max_wall_s="$TD_WALL" --set evolution.max_wall_s="$EVO_WALL" $SKIP ${SET:-}
 wait
 cat "$OUT/jobs.txt"
 [ "$GPU" = cuda ] && nvidia-smi --query-gpu=name,memory.used --format=csv >> "$OUT/machine.txt" 2>&1
