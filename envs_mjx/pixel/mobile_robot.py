@@ -1,6 +1,6 @@
 """The S-RL Toolbox's mobile-robot navigation tasks (Raffin et al. 2018), rendered in JAX.
 
-The tasks of the vision-based SRL study's §3.1 (reward Eq. 11): a car on a 4 m x 4 m floor
+The tasks of Ren et al. 2021 (vision-based SRL study), §3.1, reward Eq. 11: a car on a 4 m x 4 m floor
 moves 0.1 m per discrete action; +1 on every step within ``reward_radius`` of the (current)
 target, -1 on a step that bumps a wall (the car then stays where it was), else 0. Nothing
 ends an episode but the time limit. Constants the paper leaves out follow the toolbox's
