@@ -159,3 +159,35 @@ def test_config_defaults_are_section_7s():
     assert cfg["hparams"] == {"alpha": 0.125, "gamma": 1.0, "anneal": 1e-4}
     assert cfg["vqql"]["n_centroids"] == 64 and cfg["srl2"]["n_classes"] == 88 and cfg["runs"] == 10
     assert (cfg["evolution"]["population"], cfg["evolution"]["episodes"], cfg["evolution"]["hidden"]) == (100, 5, 8)
+
+
+def test_shared_adds_up_the_updates_of_a_runs_games_from_the_same_parameters():
+    def fn(lp, x):  # an update that depends on the parameters it starts from
+        return {"q": lp["q"] + x * (1.0 + lp["q"])}, 10 * x
+
+    lp = {"q": jnp.array([1.0, 2.0])}  # 2 runs
+    x = jnp.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])  # 3 games per run
+    new, out = jax.jit(lambda lp, x: play.shared(fn, lp, 3, x))(lp, x)
+    np.testing.assert_allclose(np.asarray(new["q"]), [1.0 + 2.0 * 6.0, 2.0 + 3.0 * 15.0])
+    np.testing.assert_allclose(np.asarray(out), 10 * np.asarray(x))
+    one, _ = play.shared(fn, {"q": jnp.arange(6.0)}, 1, x)  # one game per run: a plain vmap
+    np.testing.assert_allclose(np.asarray(one["q"]), np.arange(6.0) + np.asarray(x) * (1.0 + np.arange(6.0)))
+    np.testing.assert_array_equal(np.asarray(play.run_episodes(jnp.array([1, 2, 3, 0, 0, 5]), 3)), [6, 6, 6, 5, 5, 5])
+
+
+def _summary(**finals):
+    runs = [{"variant": v, "final_return_mean": f, "extra": {"initial_return_mean": 7.0}} for v, f in finals.items()]
+    return {"runs": runs}
+
+
+def test_claims_verdicts_follow_the_tolerance_and_the_ranking():
+    from jaxrl_hrc.studies.keepaway import claims
+
+    rows = {r["id"]: r for r in claims.check(_summary(cmac=24.0, vqql=25.0, srl2_m5=10.0, evolution=16.5))}
+    assert rows["cmac_final"]["holds"] is True and rows["cmac_best"]["holds"] is False  # vqql is higher
+    assert rows["vqql_final"]["holds"] is False  # 25 is more than 20% above 18
+    assert rows["srl2_m5_final"]["holds"] is False and rows["evolution_final"]["holds"] is True  # 16.5 <= 16.8
+    assert rows["srl2_j48_final"]["holds"] is None and "not run" in rows["srl2_j48_final"]["why"]
+    assert rows["cmac_start"]["holds"] is True
+    text = claims.table(list(rows.values()))
+    assert "does not hold" in text and "not tested" in text and "12-14 s" in text

@@ -7,6 +7,7 @@
     runs: 10                     # learning curves per method (§7: ten)
     variants: [random, always_hold, hand_coded, cmac, vqql, srl2_m5, srl2_j48, evolution]
     hours: 50.0                  # simulated play per run of the TD methods and benchmarks
+    games_per_run: 1             # games feeding each run's three learners at once (§7: one)
     hparams: {alpha: 0.125, gamma: 1.0, anneal: 0.0001}        # §7.1
     cmac: {n_tilings: 32, tiles_center: 6, tiles_dist: 11, tiles_angle: 18}   # §7.3, Table 5
     explore: {hours: 0.5, capacity: 20000}      # random play for VQQL and 2SRL
@@ -36,6 +37,9 @@ TOP = {
     "curve_points": Field(int, 50, min=1, doc="points of each learning curve (equal training time)"),
     "final_points": Field(int, 5, min=1, doc="last curve points averaged into final_return_mean"),
     "max_wall_s": Field(float, 0.0, min=0.0, doc="stop the TD phase after the curve point that passes it; 0: none"),
+    "games_per_run": Field(
+        int, 1, min=1, max=4096, doc="parallel games feeding each run's learners (1: §7's single game)"
+    ),
     "plots": Field(bool, True),
     "hparams": Field(dict, {}),
     "cmac": Field(dict, {}),

@@ -26,17 +26,23 @@ def cycles_for(hours: float, n_points: int) -> int:
 
 
 def run_curves(env, params, key, variants, n_points: int, cycles: int, max_wall_s: float = 0.0, progress=None):
-    """Train ``variants`` [(learner, lps stacked over its runs, episodes [R])] in lockstep.
+    """Train ``variants`` [(learner, lps stacked over its R runs, episodes [R], games per run)]
+    in lockstep.
 
     Returns (lps per variant, summed durations [points, G], episodes [points, G], games,
-    wall s), G the variants' runs one after another; fewer points than asked if
-    ``max_wall_s`` (compiles included) ran out.
+    wall s), G the variants' games one after another (run-major); fewer points than asked if
+    ``max_wall_s`` (compiles included) ran out. A run's episodes played before (a first
+    phase) are put on its first game, so its learner's episode count starts there.
     """
-    counts = [int(np.shape(ep)[0]) for _, _, ep in variants]
-    chunk = play.make_chunk(env, params, [v[0] for v in variants], counts, cycles)
+    layout = [(int(np.shape(ep)[0]), int(per)) for _, _, ep, per in variants]
+    chunk = play.make_chunk(env, params, [v[0] for v in variants], layout, cycles)
     k_games, key = jax.random.split(key)
-    episodes = jnp.concatenate([jnp.asarray(ep, jnp.int32) for _, _, ep in variants])
-    games = play.new_games(env, params, k_games, sum(counts), episodes)
+    eps = []
+    for (runs, per), (_, _, ep, _) in zip(layout, variants):
+        e = np.zeros((runs, per), np.int64)
+        e[:, 0] = np.asarray(ep)
+        eps.append(e.reshape(-1))
+    games = play.new_games(env, params, k_games, sum(r * g for r, g in layout), np.concatenate(eps))
     lps = tuple(v[1] for v in variants)
     dsums, cnts, t0 = [], [], time.perf_counter()
     for p in range(n_points):
@@ -58,7 +64,7 @@ def explore(env, params, key, runs: int, hours: float, capacity: int, n_points: 
     buf0 = learners.recorder_init(env.n_keepers, env.n_features, capacity)
     buf = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (runs,) + x.shape), buf0)
     cycles = cycles_for(hours, n_points)
-    (buf,), dsum, cnt, games, _ = run_curves(env, params, key, [(rec, buf, np.zeros(runs))], n_points, cycles)
+    (buf,), dsum, cnt, games, _ = run_curves(env, params, key, [(rec, buf, np.zeros(runs), 1)], n_points, cycles)
     return buf, dsum, cnt, np.asarray(games.episodes), cycles
 
 

@@ -16,13 +16,19 @@ episode its last reward when the episode ends (``endEpisode``: a terminal update
 bootstrap). Rewards are the time since that keeper's own last decision (§7.1,
 r_i = t_i - t_{i-1}), in seconds (cycles x 0.1 s: with γ = 1 and zero-initialised values a
 constant reward scale changes no choice). Exploration follows §7.1: the probability of a
-greedy action rises from 0 by ``anneal`` (0.0001) per episode the game has played.
+greedy action rises from 0 by ``anneal`` (0.0001) per episode the learner has seen.
 
 Every game of a batch simulates every cycle (a new episode starts in the cycle after one
-ends), so a batch advances in lockstep; ``lockstep_chunk`` runs several variants (each
-its own learner over its own runs) in one program, so the soccer-server cycle, the costly
-part, is one vmapped computation over all of their games. An episode's duration is the
-time from its start (placement, ``KeepawayRef::resetField``) to its end.
+ends), so a batch advances in lockstep; ``make_chunk`` runs several variants (each its own
+learner over its own runs) in one program, so the soccer-server cycle, the costly part, is
+one vmapped computation over all of their games. An episode's duration is the time from its
+start (placement, ``KeepawayRef::resetField``) to its end.
+
+§7 trains each run's keepers in one game (``per_run`` = 1). With ``per_run`` > 1 a run's
+learners are fed by that many games at once (``shared``): each game's update is computed
+from the same parameters and the changes are added up, the episode count for exploration is
+the run's total, and training time is the play of all its games; a departure from §7 that
+buys learning hours per wall-clock second.
 """
 
 from __future__ import annotations
@@ -83,12 +89,15 @@ def pending(env, params, g: Game) -> Decision:
     return Decision(h, has, decide, obs, reward)
 
 
-def choose(learner: Learner, lp, g: Game, d: Decision, key):
-    """``step``/``startEpisode`` of the deciding keeper: (params, action to execute)."""
+def choose(learner: Learner, lp, g: Game, d: Decision, key, episodes=None):
+    """``step``/``startEpisode`` of the deciding keeper: (params, action to execute).
+
+    ``episodes``: the episodes the learner has seen (default the game's own)."""
     h = d.holder
     started = g.act[h] >= 0
     lp = learner.learn(lp, h, g.obs[h], jnp.maximum(g.act[h], 0), d.reward, d.obs, False, d.decide & started)
-    explore = jnp.clip(1.0 - learner.anneal * g.episodes, 0.0, 1.0) if learner.anneal > 0 else 0.0
+    episodes = g.episodes if episodes is None else episodes
+    explore = jnp.clip(1.0 - learner.anneal * episodes, 0.0, 1.0) if learner.anneal > 0 else 0.0
     a = learner.act(lp, h, key, d.obs, g.act[h], explore)
     action = jnp.where(d.decide, a, g.s.last_action[h]).astype(jnp.int32)
     return lp, action
@@ -131,34 +140,58 @@ def game_cycle(env, params, learner: Learner, key, g: Game, lp):
     return g, finish(learner, lp, played, terminated, end_r), ended, duration
 
 
-def _slices(counts):
+def _slices(layout):
     start, out = 0, []
-    for c in counts:
-        out.append(slice(start, start + c))
-        start += c
+    for runs, per_run in layout:
+        out.append(slice(start, start + runs * per_run))
+        start += runs * per_run
     return out
 
 
-def lockstep_cycle(env, params, learners, counts, key, games: Game, lps):
-    """One cycle of every game: ``games`` stacked [sum(counts)], variant v owns ``counts[v]``
-    consecutive games and ``lps[v]`` (stacked over them). Returns (games, lps, ended, duration)."""
-    total = sum(counts)
+def shared(fn, lp, per_run: int, *xs):
+    """``vmap`` of ``fn(lp, *x) -> (lp, *outs)`` over runs, each run's ``lp`` serving its
+    ``per_run`` consecutive games of ``xs``: their parameter changes are added up (every
+    game's update computed from the same parameters, as parallel actors feeding one
+    learner). Exact for additive parameters (the Q tables); per_run = 1 is a plain vmap."""
+    if per_run == 1:
+        return jax.vmap(fn)(lp, *xs)
+    split = lambda x: x.reshape((-1, per_run) + x.shape[1:])
+    xs = jax.tree_util.tree_map(split, xs)
+    inner = jax.vmap(fn, in_axes=(None,) + (0,) * len(xs))
+    lp_g, *outs = jax.vmap(inner)(lp, *xs)
+    lp = jax.tree_util.tree_map(lambda new, old: old + jnp.sum(new - old[:, None], axis=1), lp_g, lp)
+    merge = lambda x: x.reshape((-1,) + x.shape[2:])
+    return (lp, *jax.tree_util.tree_map(merge, outs))
+
+
+def run_episodes(episodes, per_run: int):
+    """Each game's run total of finished episodes (the learner's count), per game [R * per_run]."""
+    return jnp.repeat(episodes.reshape(-1, per_run).sum(1), per_run)
+
+
+def lockstep_cycle(env, params, learners, layout, key, games: Game, lps):
+    """One cycle of every game. ``layout[v] = (runs, per_run)``: variant v owns the next
+    runs x per_run games of ``games`` and ``lps[v]`` (stacked over its runs).
+    Returns (games, lps, ended, duration)."""
+    total = sum(r * g for r, g in layout)
     k_act, k_adv = jax.random.split(key)
     ka, kd = jax.random.split(k_act, total), jax.random.split(k_adv, total)
     d = jax.vmap(lambda g: pending(env, params, g))(games)
     take = lambda tree, sl: jax.tree_util.tree_map(lambda x: x[sl], tree)
     new_lps, actions = [], []
-    for learner, lp, sl in zip(learners, lps, _slices(counts)):
-        lp, a = jax.vmap(lambda p, g, dd, k, L=learner: choose(L, p, g, dd, k))(
-            lp, take(games, sl), take(d, sl), ka[sl]
-        )
+    for learner, lp, sl, (_, per) in zip(learners, lps, _slices(layout), layout):
+        g = take(games, sl)
+        eps = run_episodes(g.episodes, per)
+        fn = lambda p, gg, dd, k, e, L=learner: choose(L, p, gg, dd, k, e)
+        lp, a = shared(fn, lp, per, g, take(d, sl), ka[sl], eps)
         new_lps.append(lp)
         actions.append(a)
     step = jax.vmap(lambda g, dd, a, k: advance(env, params, g, dd, a, k))
     games, played, ended, terminated, duration, end_r = step(games, d, jnp.concatenate(actions), kd)
     out = []
-    for learner, lp, sl in zip(learners, new_lps, _slices(counts)):
-        fin = jax.vmap(lambda p, pl, t, r, L=learner: finish(L, p, pl, t, r))
+    for learner, lp, sl, (_, per) in zip(learners, new_lps, _slices(layout), layout):
+        fn = lambda p, pl, t, r, L=learner: (finish(L, p, pl, t, r),)
+        fin = lambda *args, fn=fn, per=per: shared(fn, *args[:1], per, *args[1:])[0]
         args = (lp, take(played, sl), terminated[sl], end_r[sl])
         # episodes end in few cycles: a real branch (its predicate is outside the vmap) skips
         # the terminal updates in the others
@@ -166,19 +199,19 @@ def lockstep_cycle(env, params, learners, counts, key, games: Game, lps):
     return games, tuple(out), ended, duration
 
 
-def make_chunk(env, params, learners, counts, n_cycles: int):
+def make_chunk(env, params, learners, layout, n_cycles: int):
     """jit(key, games, lps) -> (games, lps, summed episode durations [G], episodes ended [G])
-    over ``n_cycles`` lockstep cycles (one point of a learning curve)."""
-    learners, counts = tuple(learners), tuple(int(c) for c in counts)
+    over ``n_cycles`` lockstep cycles (one point of a learning curve); G = all games."""
+    learners, layout = tuple(learners), tuple((int(r), int(g)) for r, g in layout)
 
     def body(carry, key):
         games, lps, dsum, cnt = carry
-        games, lps, ended, duration = lockstep_cycle(env, params, learners, counts, key, games, lps)
+        games, lps, ended, duration = lockstep_cycle(env, params, learners, layout, key, games, lps)
         return (games, lps, dsum + jnp.where(ended, duration, 0.0), cnt + ended), None
 
     @jax.jit
     def chunk(key, games, lps):
-        total = sum(counts)
+        total = sum(r * g for r, g in layout)
         zeros = jnp.zeros((total,), games.obs.dtype)
         init = (games, lps, zeros, jnp.zeros((total,), jnp.int32))
         (games, lps, dsum, cnt), _ = jax.lax.scan(body, init, jax.random.split(key, n_cycles))

@@ -12,6 +12,7 @@ summary format; ``final_return_mean`` is the mean episode duration in seconds ov
 
 from __future__ import annotations
 
+import datetime
 import time
 from pathlib import Path
 
@@ -28,6 +29,19 @@ TD = ("cmac", "vqql", "srl2_m5", "srl2_j48")
 
 def _say(show: bool):
     return (lambda msg: print(f"[keepaway] {msg}", flush=True)) if show else None
+
+
+def _run_info() -> dict:
+    """Versions (scikit-learn too), device, git revision and the UTC date of the run."""
+    info = run_info()
+    try:
+        import sklearn
+
+        info["versions"]["scikit-learn"] = sklearn.__version__
+    except ImportError:
+        pass
+    info["date"] = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    return info
 
 
 def _stack(tree, runs: int):
@@ -132,20 +146,23 @@ def run(cfg: dict, out_dir, show_progress: bool = True) -> dict:
     variants = build_variants(env, params, cfg, k_build, say)
     runs, entries, curves, timing = cfg["runs"], [], {}, {}
     if variants:
-        cycles = phases.cycles_for(cfg["hours"], cfg["curve_points"])
-        triples = [(v[1], v[2], v[3]) for v in variants]
+        per = cfg["games_per_run"]
+        cycles = phases.cycles_for(cfg["hours"] / per, cfg["curve_points"])  # per game
+        quads = [(v[1], v[2], v[3], per) for v in variants]
         _, dsum, cnt, _, wall = phases.run_curves(
-            env, params, k_td, triples, cfg["curve_points"], cycles, cfg["max_wall_s"], say
+            env, params, k_td, quads, cfg["curve_points"], cycles, cfg["max_wall_s"], say
         )
-        hpp = cycles / phases.CYCLES_PER_HOUR
+        hpp = cycles * per / phases.CYCLES_PER_HOUR  # a run's hours of play per curve point
         timing["td_phase"] = {
             "wall_s": wall,
             "cycles_per_game": int(dsum.shape[0] * cycles),
             "games": int(dsum.shape[1]),
+            "games_per_run": per,
         }
+        by_run = lambda x: x.reshape(x.shape[0], -1, per).sum(-1)  # [points, runs]
         for i, (name, _, _, _, off, pre) in enumerate(variants):
-            sl = slice(i * runs, (i + 1) * runs)
-            hours, dur, ds, cn = curve(dsum[:, sl], cnt[:, sl], hpp, off, pre)
+            sl = slice(i * runs * per, (i + 1) * runs * per)
+            hours, dur, ds, cn = curve(by_run(dsum[:, sl]), by_run(cnt[:, sl]), hpp, off, pre)
             curves[name] = {"hours": hours.tolist(), "duration": dur.tolist()}
             entries.append(summarize_runs(name, env.name, hours, dur, ds, cn, cfg["final_points"]))
     if "evolution" in cfg["variants"]:
@@ -161,7 +178,7 @@ def run(cfg: dict, out_dir, show_progress: bool = True) -> dict:
         timing["evolution"] = {"wall_s": res["wall_s"], "generations": res["generations"]}
         entries.append(summarize_runs("evolution", env.name, hours, dur, dur, ones, cfg["final_points"], extra))
     atomic_write_json(out / "curves.json", {"curves": curves, "timing": timing})
-    atomic_write_json(out / "run_info.json", run_info())
+    atomic_write_json(out / "run_info.json", _run_info())
     atomic_write_json(out / "config.json", cfg)
     if cfg["plots"]:
         from jaxrl_hrc.studies.keepaway import plots

@@ -1,0 +1,88 @@
+"""Write a Keepaway study's committed result: ``docs/results/keepaway.json`` (the summary
+format plus the command, date, versions and §7's claims) and the numbers part of
+``keepaway.md``; the curves and figures go to ``docs/results/raw/keepaway_*``.
+
+    python -m jaxrl_hrc.studies.keepaway.report RUN_DIR --command "..." [--docs docs/results] [--name keepaway]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from jaxrl_hrc.studies.keepaway import claims
+
+VERSION_KEYS = ("jax", "jaxlib", "numpy", "scikit-learn", "python")
+
+
+def _load(run_dir: Path, name: str):
+    path = run_dir / name
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def results_table(summary: dict) -> str:
+    lines = [
+        "| variant | runs | hours of play per run | start (s) | final (s), mean ± s.d. | mean over training (s) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in summary["runs"]:
+        e = r["extra"]
+        lines.append(
+            f"| {r['variant']} | {r['n_seeds']} | {e['hours_trained']:.1f} | {e['initial_return_mean']:.2f} | "
+            f"{r['final_return_mean']:.2f} ± {e['final_return_sd']:.2f} | {r['auc_mean']:.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def write(run_dir, command: str, docs="docs/results", name: str = "keepaway") -> dict:
+    """Gather ``run_dir`` into ``docs``; returns the committed JSON document."""
+    run_dir, docs = Path(run_dir), Path(docs)
+    summary = _load(run_dir, "summary.json")
+    info = _load(run_dir, "run_info.json")
+    cfg = _load(run_dir, "config.json")
+    rows = claims.check(summary)
+    versions = info.get("versions", {})
+    doc = {
+        **summary,
+        "command": command,
+        "date": info.get("date"),
+        "versions": {k: versions[k] for k in VERSION_KEYS if k in versions},
+        "config": cfg,
+        "claims": rows,
+    }
+    docs.mkdir(parents=True, exist_ok=True)
+    (docs / f"{name}.json").write_text(json.dumps(doc, indent=1) + "\n")
+    raw = docs / "raw"
+    raw.mkdir(exist_ok=True)
+    if (run_dir / "curves.json").exists():
+        shutil.copy(run_dir / "curves.json", raw / f"{name}_curves.json")
+    for png in sorted((run_dir / "plots").glob("*.png")):
+        shutil.copy(png, raw / f"{name}_{png.name}")
+    return doc
+
+
+def numbers_markdown(doc: dict, name: str = "keepaway") -> str:
+    """The tables and figure links of the Markdown page (the discussion is written by hand)."""
+    figs = "\n".join(
+        f"![{f}](raw/{name}_{f}.png)"
+        for f in ("fig17_summary", "fig14_cmac", "fig13_vqql", "fig15_srl2", "fig16_evolution")
+    )
+    return f"## Results\n\n{results_table(doc)}\n\n## §7's claims\n\n{claims.table(doc['claims'])}\n\n## Figures\n\n{figs}\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("run_dir")
+    ap.add_argument("--command", required=True, help="the command that produced run_dir")
+    ap.add_argument("--docs", default="docs/results")
+    ap.add_argument("--name", default="keepaway")
+    args = ap.parse_args(argv)
+    doc = write(args.run_dir, args.command, args.docs, args.name)
+    print(numbers_markdown(doc, args.name))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
