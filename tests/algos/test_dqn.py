@@ -174,16 +174,17 @@ def test_vmap_matches_single_seed():
 
 @pytest.mark.slow
 def test_learns_mobile_robot_1d_from_ground_truth():
-    """Default hparams (the toolbox's), 30k steps: the last 20 episodes beat a random policy by far.
+    """Default hparams (the toolbox's), 30k steps, two seeds in one vmapped program: the last 20
+    episodes of each beat a random policy by far.
 
     An optimal policy earns about 225 of the 251 steps (it drives at most ~3 m, then stays in
     reward); a uniform random policy about 40 (measured below)."""
     env, _ = envs_mjx.make("MobileRobot1D", obs="state")
-    _, m = jax.jit(jaxrl_hrc.make_train("dqn", env, {"total_steps": 30_000}))(jax.random.key(0))
-    n = int(m["n_episodes"])
-    dqn_return = float(np.mean(np.asarray(m["episode_return"])[n - 20 : n]))
-    _, r = jax.jit(jaxrl_hrc.make_train("random", env, {"total_steps": 10_040, "steps_per_update": 251}))(
-        jax.random.key(0)
-    )
+    keys = jax.random.split(jax.random.key(0), 2)
+    _, m = jax.jit(jax.vmap(jaxrl_hrc.make_train("dqn", env, {"total_steps": 30_000})))(keys)
+    _, r = jax.jit(jaxrl_hrc.make_train("random", env, {"total_steps": 10_040, "steps_per_update": 251}))(keys[0])
     random_return = float(np.mean(np.asarray(r["episode_return"])[: int(r["n_episodes"])]))
-    assert dqn_return > 150 and dqn_return > random_return + 100, (dqn_return, random_return)
+    for i in range(2):
+        n = int(m["n_episodes"][i])
+        dqn_return = float(np.mean(np.asarray(m["episode_return"][i])[n - 20 : n]))
+        assert dqn_return > 150 and dqn_return > random_return + 100, (i, dqn_return, random_return)

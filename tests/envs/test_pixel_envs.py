@@ -174,7 +174,7 @@ def small_envs():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", ["MobileRobot1D", "MobileRobot2DTwoTargets", "MobileRobot2DLine"])
 def test_jit_matches_no_jit_and_vmap_matches_single(small_envs, name):
     env, params = small_envs[name]
 
