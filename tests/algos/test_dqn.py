@@ -150,6 +150,9 @@ def test_bad_configs_name_the_key():
     vec, _ = envs_mjx.make("MobileRobot1D", obs="state")
     with pytest.raises(ConfigError, match="static.torso"):
         jaxrl_hrc.make_train("dqn", vec, {"torso": "conv"})
+    small, _ = envs_mjx.make("MobileRobot1D", image_size=32)
+    with pytest.raises(ConfigError, match="at least 36 x 36"):
+        jaxrl_hrc.make_train("dqn", small)
     with pytest.raises(ConfigError, match="static.dueling"):
         jaxrl_hrc.make_train("dqn", vec, {"dueling": "yes"})
     with pytest.raises(ConfigError, match="static.total_steps"):

@@ -18,6 +18,7 @@ import jax.numpy as jnp
 
 CONV_LAYERS = ((32, 8, 4), (64, 4, 2), (64, 3, 1))  # (features, kernel, stride)
 TORSOS = ("auto", "conv", "mlp")
+MIN_IMAGE = 36  # the smallest side the three unpadded convolutions reduce to a 1 x 1 map
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,13 @@ class QNetConfig:
 def resolve_torso(torso: str, obs_shape: tuple) -> str:
     """``"auto"``: conv for image observations [H, W, C], MLP for vectors [d]."""
     if torso == "auto":
-        return "conv" if len(obs_shape) == 3 else "mlp"
+        torso = "conv" if len(obs_shape) == 3 else "mlp"
     if torso == "conv" and len(obs_shape) != 3:
         raise ValueError(f"static.torso: 'conv' needs image observations [H, W, C], got shape {obs_shape}")
+    if torso == "conv" and min(obs_shape[:2]) < MIN_IMAGE:
+        raise ValueError(
+            f"static.torso: the conv torso needs images of at least {MIN_IMAGE} x {MIN_IMAGE}, got {obs_shape}"
+        )
     if torso == "mlp" and len(obs_shape) != 1:
         raise ValueError(f"static.torso: 'mlp' needs vector observations [d], got shape {obs_shape}")
     return torso
