@@ -54,20 +54,22 @@ def build_datasets(cfg: SRLStudyConfig, task: str, samplings: list[str], say) ->
     ds = cfg.dataset
     n_steps = -(-ds["n_samples"] // ds["n_envs"])
     key = jax.random.fold_in(jax.random.PRNGKey(ds["seed"]), TASKS.index(task))
-    info, policies = {}, {"random": random_policy(n_actions)}
+    info, trained = {}, {}
     ppo_names = [s for s in samplings if s != "random"]
     if ppo_names:
         t0 = time.perf_counter()
         trained, steps = behaviour_policies(cfg, task, ppo_names, jax.random.fold_in(key, 1))
-        policies.update({n: ppo_policy(p) for n, p in trained.items()})
         info["behaviour_ppo_steps"] = steps
         info["behaviour_ppo_s"] = round(time.perf_counter() - t0, 2)
         say(f"{task}: behaviour PPO to {max(steps.values())} steps in {info['behaviour_ppo_s']} s")
+    # one compiled collector for every PPO policy (their weights are arguments), one for random
+    with_ppo = jax.jit(lambda k, pol: collect(env, params, ppo_policy(pol), k, ds["n_envs"], n_steps))
+    with_random = jax.jit(lambda k: collect(env, params, random_policy(n_actions), k, ds["n_envs"], n_steps))
     out = {}
     for i, name in enumerate(samplings):
         t0 = time.perf_counter()
-        fn = jax.jit(lambda k, act=policies[name]: collect(env, params, act, k, ds["n_envs"], n_steps))
-        data = jax.device_get(fn(jax.random.fold_in(key, 100 + i)))
+        k = jax.random.fold_in(key, 100 + i)
+        data = jax.device_get(with_random(k) if name == "random" else with_ppo(k, trained[name]))
         data = {k: np.asarray(v)[: ds["n_samples"]] for k, v in data.items()}
         data["index"] = valid_transitions(data["episode_start"])
         out[name] = data

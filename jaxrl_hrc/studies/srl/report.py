@@ -26,7 +26,7 @@ def merge(parts: list[dict], command: str = "") -> dict:
     """One summary of several ``run_srl_study`` summaries."""
     tables, runs, walls, stages = {}, [], {}, {}
     for p in parts:
-        name = f"{p['experiment']}:{','.join(p['config']['tasks'])}"
+        name = f"{p['experiment']}:{','.join(p['config']['tasks'])}:{','.join(map(str, p['config']['values']))}"
         walls[name] = p["wall_s"]
         stages[name] = p.get("stages_s", {})
         for r in p["runs"]:

@@ -95,9 +95,9 @@ def run_baseline(cfg: SRLStudyConfig, task: str, algo: str, kind: str) -> tuple[
     """RL on the ground-truth state (``kind="ground_truth"``) or the raw pixels (``"pixels"``)."""
     if kind == "ground_truth":
         env, params = make_env(task, cfg.image_size, "state")
-    else:
-        inner, params = make_env(task, cfg.image_size)
-        env = FlatPixels(inner)
+    else:  # DQN's conv torso takes the image; PPO's MLP the flattened image
+        env, params = make_env(task, cfg.image_size)
+        env = env if algo == "dqn" else FlatPixels(env)
     s = cfg.rl["seeds"]
     batch = _stack([params] * s)
     static = _static(cfg, algo, int(params.max_steps))

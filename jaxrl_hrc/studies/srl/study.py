@@ -57,9 +57,8 @@ def _run_entry(task, variant, fig, extra) -> dict:
     }
 
 
-def _task(cfg: SRLStudyConfig, task: str, stages: dict) -> list[dict]:
-    env, params = make_env(task, cfg.image_size)
-    n_actions = int(env.action_space(params).n)
+def _models(cfg: SRLStudyConfig, task: str, n_actions: int, stages: dict):
+    """Datasets, then per value the trained SRL models and their scores: (models, dataset info)."""
     samplings = list(dict.fromkeys(cfg.sampling_for(v) for v in cfg.values))
     t0 = time.perf_counter()
     datasets, dinfo = build_datasets(cfg, task, samplings, _say)
@@ -76,9 +75,18 @@ def _task(cfg: SRLStudyConfig, task: str, stages: dict) -> list[dict]:
             f"{task} {AXIS[cfg.table]}={v}: GTC_mean {scores['gtc_mean']:.3f}, KNN-MSE {scores['knn_mse']:.4g}, "
             f"{timing['images_per_s']:.0f} images/s"
         )
+    return models, dinfo
+
+
+def _task(cfg: SRLStudyConfig, task: str, stages: dict) -> list[dict]:
+    """Every run of one task; without ``srl`` among ``rl.inputs`` only the baselines (no SRL)."""
+    env, params = make_env(task, cfg.image_size)
+    n_actions = int(env.action_space(params).n)
+    learned = "srl" in cfg.rl["inputs"]
+    models, dinfo = _models(cfg, task, n_actions, stages) if learned else ({}, {})
     runs = []
     for algo in cfg.rl["algos"]:
-        if "srl" in cfg.rl["inputs"]:
+        if learned:
             runs += _learned_runs(cfg, task, algo, models, dinfo, stages)
         for kind in (k for k in cfg.rl["inputs"] if k != "srl"):
             fig, timing = rl.run_baseline(cfg, task, algo, kind)

@@ -1,0 +1,106 @@
+"""SRL training (jaxrl_hrc.srl.train), datasets (.dataset) and the frozen-encoder envs
+(.obs_wrappers): transition indices, the minibatch layout, a learning threshold on the 1D
+task, best-epoch selection, vmap over seeds and the observation views."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import envs_mjx
+from jaxrl_hrc import metrics
+from jaxrl_hrc.srl.dataset import collect, random_policy
+from jaxrl_hrc.srl.encode import embed, embed_dataset
+from jaxrl_hrc.srl.model import SRLNet
+from jaxrl_hrc.srl.obs_wrappers import FlatPixels, FrozenEncoder
+from jaxrl_hrc.srl.spec import parse_spec
+from jaxrl_hrc.srl.train import layout, make_srl_train, valid_transitions
+
+
+def test_transitions_never_cross_an_episode_start():
+    starts = np.array([True, False, False, True, False, True])
+    # pairs (0,1), (1,2), (3,4); (2,3) and (4,5) end where a new episode starts
+    np.testing.assert_array_equal(valid_transitions(starts), [0, 1, 3])
+
+
+def test_layout_splits_minibatches_and_rejects_too_few():
+    spec = parse_spec({"batch_size": 10, "val_fraction": 0.2})
+    lay = layout(spec, 105)  # 10 minibatches: 8 train, 2 validation, 5 transitions dropped
+    assert (lay.n_train_batches, lay.n_val_batches, lay.images_per_epoch) == (8, 2, 2 * 8 * 10)
+    with pytest.raises(ValueError, match="srl.batch_size"):
+        layout(spec, 15)
+
+
+@pytest.fixture(scope="module")
+def robot1d():
+    """A random-policy dataset of the 1D task at 16 x 16 pixels (2,000 images, 8 envs)."""
+    env, params = envs_mjx.make("MobileRobot1D", image_size=16)
+    data = jax.jit(lambda k: collect(env, params, random_policy(2), k, 8, 250))(jax.random.PRNGKey(0))
+    data = {k: np.asarray(v) for k, v in data.items()}
+    data["index"] = valid_transitions(data["episode_start"])
+    return env, params, data
+
+
+@pytest.mark.slow
+def test_dataset_pairs_each_image_with_its_state(robot1d):
+    env, params, d = robot1d
+    assert d["obs"].shape == (2000, 16, 16, 3) and d["obs"].dtype == np.uint8
+    assert d["episode_start"][::250].all()  # each env's first frame
+    # within an episode the robot moves 0.1 m per step, or stays (a wall bump, reward -1)
+    t = d["index"]
+    dx = np.abs(d["ground_truth"][t + 1, 0] - d["ground_truth"][t, 0])
+    assert np.all((np.abs(dx - 0.1) < 1e-4) | ((dx < 1e-6) & (d["reward"][t] == -1)))
+
+
+@pytest.mark.slow
+def test_autoencoder_learns_the_robot_position_on_the_1d_task(robot1d):
+    """Learning threshold: after 8 epochs the autoencoder's states correlate with the robot's
+    x (GTC >= 0.8) and their nearest neighbours are nearer in the ground truth than those of
+    an untrained encoder (KNN-MSE at most half)."""
+    _, _, d = robot1d
+    spec = parse_spec({"objectives": ["autoencoder"], "state_dim": 8, "conv_config": 2, "epochs": 8, "batch_size": 64})
+    train = make_srl_train(spec, (16, 16, 3), 2, len(d["index"]))
+    data = {k: jnp.asarray(d[k]) for k in ("obs", "action", "reward", "index")}
+    keys = jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)])
+    srl, hist = jax.jit(jax.vmap(train, in_axes=(0, None)))(keys, data)
+    assert np.all(np.asarray(hist["best_epoch"]) == np.argmin(np.asarray(hist["val_loss"]), 1))
+    assert np.all(np.asarray(hist["val_loss"]).min(1) < np.asarray(hist["val_loss"])[:, 0])
+    net = SRLNet(spec, (16, 16, 3), 2)
+    first = jax.tree_util.tree_map(lambda x: x[0], srl)
+    z = embed_dataset(net, first, jnp.asarray(d["obs"]))
+    gt = jnp.asarray(d["ground_truth"])
+    assert float(metrics.gtc(z, gt)[0]) >= 0.8
+    from jaxrl_hrc.srl.model import init_model
+    from jaxrl_hrc.srl.train import SRLParams
+
+    untrained = SRLParams(*init_model(net, jax.random.PRNGKey(9)))
+    z0 = embed_dataset(net, untrained, jnp.asarray(d["obs"]))
+    assert float(metrics.knn_mse(z, gt)) <= 0.5 * float(metrics.knn_mse(z0, gt))
+    # vmap over seeds is the per-seed program
+    one, _ = jax.jit(train)(keys[1], data)
+    second = jax.tree_util.tree_map(lambda x: x[1], srl)
+    for a, b in zip(jax.tree_util.tree_leaves(one), jax.tree_util.tree_leaves(second)):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.slow
+def test_observation_views_of_a_pixel_env():
+    env, params = envs_mjx.make("MobileRobot1D", image_size=8)
+    spec = parse_spec({"objectives": ["autoencoder"], "state_dim": 3, "conv_config": 1})
+    net = SRLNet(spec, (8, 8, 3), 2)
+    from jaxrl_hrc.srl.model import init_model
+    from jaxrl_hrc.srl.train import SRLParams
+
+    srl = SRLParams(*init_model(net, jax.random.PRNGKey(0)))
+    fe = FrozenEncoder(env, net, srl)
+    k = jax.random.PRNGKey(1)
+    z, state = fe.reset(k, fe.default_params())
+    img, _ = env.reset(k, params)
+    np.testing.assert_allclose(z, embed(net, srl, img[None])[0], rtol=1e-6)
+    assert fe.observation_space(fe.default_params()).shape == (3,)
+    z2, _, r, term, trunc, _ = fe.step(k, state, jnp.int32(1), fe.default_params())
+    assert z2.shape == (3,) and r.shape == ()
+    flat = FlatPixels(env)
+    x, _ = flat.reset(k, params)
+    assert x.shape == (8 * 8 * 3,) and float(x.max()) <= 1.0
+    np.testing.assert_allclose(x * 255.0, np.asarray(img, np.float32).reshape(-1), atol=1e-3)
