@@ -2,13 +2,17 @@ kind: hrc_suite
 experiment: hrc_suite_quick
 description: >-
   CPU-sized twin of configs/hrc_suite.yaml (Haslum 2019 §4.3, §5.1): regimes none, one, bad at
-  2 DOF, 2 seeds, short PPO, a 3 x 3 P x D grid with 2 trials per cell.
+  2 DOF, 2 seeds, short PPO with the same normalisation as the full suite, policy snapshots every
+  4 updates for the evaluation curves, a 3 x 3 P x D grid with 2 trials per cell at v = 1.0 and
+  1 trial per cell at v = -1.5 and 1.5 (for bad, trained over that speed range).
 seeds: 2
 dofs: [2]
 regimes: [none, one, bad]
+env: {robot: mocap}
 ppo:
   static: {total_steps: 16384, num_envs: 16, num_steps: 64, num_epochs: 4, num_minibatches: 8,
-           max_episodes: 1024, n_eval_episodes: 0}
+           max_episodes: 1024, n_eval_episodes: 0, normalize_reward: true, snapshot_every: 4}
   hparams: {lr: 0.0003}
-eval: {n_p: 3, n_d: 3, trials: 2, v: 1.0, seed: 0}
+eval: {n_p: 3, n_d: 3, trials: 2, v: 1.0, seed: 0, v_extra: [-1.5, 1.5],
+       curve_starts: 2}
 run: {chunks: 2, plots: true}

@@ -3,15 +3,20 @@
 # processes under MPS: a group's batched step (25 learners x 64 envs) is latency bound on the
 # card, so seven side by side fill it. All processes share one suite folder ($OUT/hrc; their
 # groups are disjoint), the PD-alone baseline grid is computed once before them, and a last
-# `jaxrl-hrc run` on the whole config assembles hrc.json, summary.json and the plots (every
-# stage already finished is skipped, so it trains only what a process left unfinished).
+# `scripts/hrc_suite.py --assemble-only` on the whole config writes hrc.json (and the plots when
+# run.plots is on): it trains nothing and lists the groups a process left unfinished. The
+# checkpoints are deleted at the end (HRC_KEEP_CKPT=1 keeps them, to resume a stopped run).
 #
 #   OUT=runs/hrc_gpu LIMIT=1800 bash scripts/gpu/hrc_suite.sh
 #
 # OUT, LIMIT (seconds, default 3600), BUNDLE, GPU: see scripts/gpu/common.sh. Rerun with the same
-# OUT to continue a run that LIMIT stopped. HRC_CONFIG (default configs/hrc_suite.yaml; a CPU dry
-# run: HRC_CONFIG=configs/quick/hrc_suite.yaml GPU=cpu). HRC_PARTS='{"A": [[4], ["none"]]}' picks
-# other processes (letters A-Z, each [[DOF, ...], [regime, ...]]).
+# OUT (and HRC_KEEP_CKPT=1 before) to continue a run that LIMIT stopped. HRC_CONFIG (default configs/hrc_suite.yaml; a CPU dry
+# run: HRC_CONFIG=configs/quick/hrc_suite.yaml GPU=cpu). HRC_SET='{"env": {"robot": "fetch"},
+# "seeds": 3}' merges top-level keys (one level deep) into the config of every process and of the
+# assembly (the merged config is $OUT/parts/hrc_all.yaml). HRC_PARTS='{"A": [[4], ["none"]]}'
+# picks other processes (letters A-Z, each [[DOF, ...], [regime, ...]]).
+# The host needs, besides jax: mujoco, mujoco-mjx, flax, optax, gymnasium, gymnasium-robotics (the
+# Fetch model's files), pyyaml, pyarrow, matplotlib, scipy (BUNDLE, or .whl/ installed on PYTHONPATH).
 set -u
 source scripts/gpu/common.sh
 HRC_CONFIG=${HRC_CONFIG:-configs/hrc_suite.yaml}
@@ -22,10 +27,13 @@ P=$OUT/parts; rm -rf "$P"; mkdir -p "$P"
 python3 - "$HRC_CONFIG" "$P" <<'PY'
 import json, os, sys, yaml
 base = yaml.safe_load(open(sys.argv[1]))
+for k, v in json.loads(os.environ.get("HRC_SET") or "{}").items():  # one level deep
+    base[k] = dict(base.get(k) or {}, **v) if isinstance(v, dict) else v
+yaml.safe_dump(base, open(f"{sys.argv[2]}/hrc_all.yaml", "w"), sort_keys=False)
 base.setdefault("run", {})["plots"] = False
 five = ["none", "one", "good", "all", "bad"]
 parts = {"A": ([2], five), "B": ([3], five), "C": ([4], five), "D": ([5], five), "E": ([6], five),
-         "F": ([5], ["robot_robot"]), "G": ([5], ["more_info"])}
+         "F": ([5], ["robot_robot"]), "G": ([5], ["more_info_text", "more_info"])}
 if os.environ.get("HRC_PARTS"):
     parts = {k: tuple(v) for k, v in json.loads(os.environ["HRC_PARTS"]).items()}
 for k, (dofs, regimes) in parts.items():  # only what the config asks for; a part left empty is not run
@@ -36,12 +44,18 @@ for k, (dofs, regimes) in parts.items():  # only what the config asks for; a par
 PY
 if ls $P/hrc_[A-Z].yaml >/dev/null 2>&1; then
   # the PD-alone grid once, before the processes (each would otherwise compute it); they find it in $OUT/hrc/eval
-  job hrc_pd_alone $CORES $GPU python3 scripts/hrc_suite.py --config $HRC_CONFIG --out $OUT/hrc --quiet --pd-alone-only
+  job hrc_pd_alone $CORES $GPU python3 scripts/hrc_suite.py --config $P/hrc_all.yaml --out $OUT/hrc --quiet --pd-alone-only
   wait
+  # the processes stop HRC_RESERVE s (default 60) before LIMIT, so the assembly always runs
+  LIMIT_ALL=$LIMIT; LIMIT=$(( LIMIT - ${HRC_RESERVE:-60} ))
   for k in {A..Z}; do [ -f $P/hrc_$k.yaml ] && job hrc_$k $CORES $GPU $RUN $P/hrc_$k.yaml --out $OUT/hrc --quiet; done
   wait
+  LIMIT=$LIMIT_ALL
 fi
 mps_stop
-job hrc_assemble $CORES $GPU $RUN $HRC_CONFIG --out $OUT/hrc --quiet
+# assemble only: hrc.json from the groups that finished (the others are listed as missing)
+job hrc_assemble $CORES $GPU python3 scripts/hrc_suite.py --config $P/hrc_all.yaml --out $OUT/hrc --quiet --assemble-only
 wait
+# the checkpoints served the evaluation; leave them out of what comes back (HRC_KEEP_CKPT=1 keeps them)
+[ -n "${HRC_KEEP_CKPT:-}" ] || rm -rf $OUT/hrc/train/*/checkpoints
 cat $OUT/jobs.txt

@@ -11,10 +11,11 @@ import pytest
 from scipy import stats
 
 from jaxrl_hrc.algos.ppo import networks as nets
+from jaxrl_hrc.algos.ppo import snapshots
 from jaxrl_hrc.algos.ppo.episodes import vec_log_init, vec_log_step
 from jaxrl_hrc.algos.ppo.gae import gae
 from jaxrl_hrc.algos.ppo.loss import clipped_surrogate, ppo_loss, value_loss
-from jaxrl_hrc.algos.ppo.normalize import normalize, obs_norm_init, obs_norm_update
+from jaxrl_hrc.algos.ppo.normalize import normalize, obs_norm_init, obs_norm_update, ret_norm_init, ret_norm_step
 
 BOX = nets.NetConfig(
     obs_dim=3, action_kind="box", action_dim=2, hidden=(8, 8), action_low=(-1.0, -1.0), action_high=(1.0, 1.0)
@@ -230,3 +231,51 @@ def test_batched_inits_run_their_qr_calls_one_after_another():
     for layer in ("Dense_0", "Dense_1", "Dense_2", "Dense_3"):
         got = np.asarray(params["policy"]["mlp"][layer]["kernel"])
         np.testing.assert_array_equal(got, np.asarray(ref["mlp"][layer]["kernel"]))
+
+
+def _vecnormalize_rewards(rewards, dones, gamma):
+    """baselines VecNormalize(ret=True) step by step in numpy (float64), as its step_wait does."""
+    n = rewards.shape[1]
+    ret, mean, var, count = np.zeros(n), 0.0, 1.0, 1e-4
+    out = []
+    for r, d in zip(rewards, dones):
+        ret = ret * gamma + r
+        b_mean, b_var, b_n = ret.mean(), ret.var(), ret.size
+        delta, tot = b_mean - mean, count + b_n
+        mean, var = mean + delta * b_n / tot, (var * count + b_var * b_n + delta**2 * count * b_n / tot) / tot
+        count = tot
+        out.append(np.clip(r / np.sqrt(var + 1e-8), -10, 10))
+        ret[d] = 0.0
+    return np.stack(out)
+
+
+def test_reward_scaling_matches_vecnormalize():
+    rng = np.random.default_rng(2)
+    rewards = rng.uniform(0, 1, size=(50, 4))
+    dones = rng.uniform(size=(50, 4)) < 0.1
+    # the last step: one huge reward after many small ones, which the scaling clips at 10
+    rewards = np.concatenate([rewards, np.array([[1e4, 0.0, 0.0, 0.0]])])
+    dones = np.concatenate([dones, np.zeros((1, 4), bool)])
+
+    def body(rn, x):
+        return ret_norm_step(rn, x[0], x[1], 0.99)
+
+    rn, got = jax.jit(lambda r, d: jax.lax.scan(body, ret_norm_init(4), (r, d)))(
+        jnp.asarray(rewards, jnp.float32), jnp.asarray(dones)
+    )
+    want = _vecnormalize_rewards(rewards, dones, 0.99)
+    np.testing.assert_allclose(np.asarray(got), want, rtol=1e-4)
+    assert want[-1, 0] == 10.0 and float(got[-1, 0]) == 10.0
+    np.testing.assert_array_equal(np.asarray(rn.ret)[dones[-2]], np.asarray(rewards[-1])[dones[-2]])
+
+
+def test_snapshot_buffer_records_every_k_updates():
+    net, norm = {"w": jnp.zeros(3)}, obs_norm_init(2)
+    assert snapshots.n_snapshots(0, 10) == 0 and snapshots.snapshots_init(net, norm, 0) is None
+    assert snapshots.n_snapshots(3, 10) == 4 and snapshots.snapshot_steps(3, 10, 8) == [0, 24, 48, 72]
+    buf = snapshots.snapshots_init(net, norm, 4)
+    record = jax.jit(snapshots.snapshots_record, static_argnums=4)
+    for done in range(1, 11):  # after update `done` the weights read `done`
+        buf = record(buf, {"w": jnp.full(3, float(done))}, norm, jnp.int32(done), 3)
+    np.testing.assert_array_equal(np.asarray(buf["net"]["w"][:, 0]), [0.0, 3.0, 6.0, 9.0])
+    assert buf["obs_norm"].mean.shape == (4, 2)

@@ -135,3 +135,23 @@ def test_bad_static_config_names_the_key(static, key):
     env, _ = envs_mjx.make("PointMass1D")
     with pytest.raises(ConfigError, match=key):
         ppo.make_trainer(static, env)
+
+
+@pytest.mark.slow
+def test_reward_normalisation_and_snapshots_in_training():
+    """normalize_reward changes what the learner sees, not the logged (raw) returns; the last
+    snapshot slot holds the final policy when snapshot_every divides the updates."""
+    env, params = envs_mjx.make("PointMass1D")
+    static = dict(TINY, total_steps=512, normalize_reward=True, snapshot_every=2)
+    carry, m = jax.jit(ppo.make_train(static, env))(jax.random.PRNGKey(0), _hp(), params)
+    _, m_raw = jax.jit(ppo.make_train(dict(TINY, total_steps=512), env))(jax.random.PRNGKey(0), _hp(), params)
+    assert float(carry.ret_norm.stats.count) == pytest.approx(512 + 1e-4)  # one update per env step
+    # the first rollout is the same (same keys, same initial policy): same raw episode returns
+    assert float(m["episode_return"][0]) == pytest.approx(float(m_raw["episode_return"][0]), rel=1e-5)
+    snaps = ppo.snapshot_policies(carry, ppo.net_config(static, env))
+    assert ppo.snapshot_steps(2, 4, 128) == [0, 256, 512]
+    for got, want in zip(jax.tree_util.tree_leaves(snaps.net), jax.tree_util.tree_leaves(carry.params["policy"])):
+        assert got.shape[0] == 3
+        np.testing.assert_array_equal(np.asarray(got[-1]), np.asarray(want))
+    with pytest.raises(ValueError, match="snapshot_every"):
+        ppo.snapshot_policies(jax.jit(ppo.make_train(TINY, env))(jax.random.PRNGKey(0), _hp(), params)[0], None)

@@ -28,9 +28,14 @@ def test_regime_table_matches_thesis_4_3():
     assert regime("bad", 4).ranges == {"P": (0.1, 0.33), "D": (0.15, 0.25), "v": (-1.5, 1.5)}
     none = regime("none", 5)
     assert none.ranges["P"] == (0.0, 0.0) and none.ranges["D"] == (0.0, 0.0) and not none.with_collaborator
-    rr, mi = regime("robot_robot", 2), regime("more_info", 3)  # fixed at 5 DOF whatever is asked
+    rr, mi = regime("robot_robot", 2), regime("more_info_text", 3)  # fixed at 5 DOF whatever is asked
     assert (rr.dof, rr.mode, rr.obs, rr.with_collaborator) == (5, "robot_robot", "full", False)
-    assert (mi.dof, mi.mode, mi.obs, mi.ranges) == (5, "single", "full", regime("good", 5).ranges)
+    # §4.3.4's text: P = 1, D = 0.2; the Fig. 5.17 caption: the good ranges
+    assert (mi.dof, mi.mode, mi.obs, mi.ranges) == (5, "single", "full", regime("one", 5).ranges)
+    fig = regime("more_info", 2)
+    assert (fig.dof, fig.mode, fig.obs, fig.ranges) == (5, "single", "full", regime("good", 5).ranges)
+    assert [r for r in ("none", "one", "good", "all", "bad") if regime(r, 2).trains_v_range] == ["good", "all", "bad"]
+    assert fig.trains_v_range and not mi.trains_v_range
     assert regime("good", 2).env_params == {
         "P_lo": 0.905,
         "P_hi": 1.135,
@@ -39,9 +44,11 @@ def test_regime_table_matches_thesis_4_3():
         "v_lo": -1.5,
         "v_hi": 1.5,
     }
-    full = suite_regimes(["none", "one", "good", "all", "bad", "robot_robot", "more_info"], [2, 3, 4, 5, 6])
-    assert len(full) == 27
-    groups = by_group(full)  # one jit per DOF (5 regimes each) + robot_robot + more_info
+    full = suite_regimes(
+        ["none", "one", "good", "all", "bad", "robot_robot", "more_info_text", "more_info"], [2, 3, 4, 5, 6]
+    )
+    assert len(full) == 28
+    groups = by_group(full)  # one jit per DOF (5 regimes each) + robot_robot + the two more_info
     assert {k: len(v) for k, v in groups.items()} == {
         "dof2": 5,
         "dof3": 5,
@@ -49,7 +56,7 @@ def test_regime_table_matches_thesis_4_3():
         "dof5": 5,
         "dof6": 5,
         "robot_robot_dof5": 1,
-        "full_obs_dof5": 1,
+        "full_obs_dof5": 2,
     }
     with pytest.raises(ConfigError, match="regimes: unknown regime 'great'"):
         regime("great", 2)
@@ -192,6 +199,10 @@ def test_suite_config_errors_name_the_key():
         parse_suite({"regimes": ["none", "some"]})
     with pytest.raises(ConfigError, match=r"^dofs: expected list of int with values in \[2, 6\], got 7"):
         parse_suite({"dofs": [2, 7]})
+    with pytest.raises(ConfigError, match=r"^env\.robot: expected one of"):
+        parse_suite({"env": {"robot": "ur5"}})
+    with pytest.raises(ConfigError, match=r"^eval\.curve_starts"):
+        parse_suite({"eval": {"curve_starts": 0}})
     for name in ("configs/hrc_suite.yaml", "configs/quick/hrc_suite.yaml"):
         load_suite(name)
 
@@ -211,9 +222,12 @@ TINY = {
             "hidden": [16],
             "max_episodes": 64,
             "n_eval_episodes": 0,
+            "normalize_reward": True,
+            "snapshot_every": 1,
         }
     },
-    "eval": {"n_p": 2, "n_d": 3, "trials": 2},
+    "env": {"robot": "mocap"},  # the CPU-cheaper model; the suite's code does not depend on it
+    "eval": {"n_p": 2, "n_d": 3, "trials": 2, "v_extra": [1.5], "curve_starts": 2},
     "run": {"chunks": 2, "plots": True},
 }
 
@@ -243,12 +257,29 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
         assert ex["return_min"] <= ex["return_mean"] <= ex["return_max"]
         assert run["final_return_mean"] == pytest.approx(grid.mean(), abs=1e-2)
         assert len(ex["alone_returns"]) == 2 and np.isfinite(run["auc_mean"])
+        # the evaluation curve: initial policy and after each of the 2 updates (128 env steps each)
+        c = ex["eval_curve"]
+        assert c["steps"] == [0, 128, 256] and np.asarray(c["seed_curves"]).shape == (2, 3)
+        assert c["initial_mean"] == pytest.approx(np.mean(np.asarray(c["seed_curves"])[:, 0]), abs=2e-3)
+        # the grid at v = 1.5 too, beside PD alone there
+        vx = ex["v_extra"]
+        assert vx["v"] == [1.5] and np.asarray(vx["grid_return_mean"]).shape == (1, 2, 3)
+        assert vx["pd_alone_return_mean"][0] == pytest.approx(
+            np.mean(on_disk["pd_alone"]["v_extra"]["grid_return_mean"])
+        )
+    # none's curve ends with the final policy, human still (P = D = 0, v = 1) from the grid's two
+    # starts (curve_starts = trials, same seed): the alone cell's episodes exactly
+    none = on_disk["runs"][0]["extra"]
+    np.testing.assert_allclose(
+        np.asarray(none["eval_curve"]["seed_curves"])[:, -1], np.asarray(none["alone_returns"]).mean(-1), atol=2e-3
+    )
+    assert (tmp_path / "plots" / "eval_curves_one.png").stat().st_size > 1000
     for kind in ("heatmaps", "distributions", "learning_curves"):
         assert (tmp_path / "plots" / f"{kind}_one.png").stat().st_size > 1000
     # the same start positions as the PD-alone baseline script: PD alone, robot still
     from scripts.ball_table_pd_baseline import run_grid
 
-    ret, *_ = run_grid(on_disk["pd_alone"]["P"], on_disk["pd_alone"]["D"], 2)
+    ret, *_ = run_grid(on_disk["pd_alone"]["P"], on_disk["pd_alone"]["D"], 2, robot=cfg.env["robot"])
     # the same simulations in other batch shapes: float32 returns of ~300 over 400 steps differ in
     # rounding (7e-6 relative seen with the 2026-12-17 wheels), and hrc.json keeps 3 decimals
     np.testing.assert_allclose(ret.mean(-1), pd, rtol=2e-5, atol=2e-3)
@@ -295,7 +326,7 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     # assemble only (e.g. on a CPU after a GPU run): a group without results is listed, not trained
     import shutil
 
-    cfg_more = parse_suite(dict(TINY, regimes=["none", "one", "more_info"]))
+    cfg_more = parse_suite(dict(TINY, regimes=["none", "one", "more_info_text"]))
     capsys.readouterr()
     partial = run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)
     assert "not finished, left out (assemble only)" in capsys.readouterr().out
@@ -318,15 +349,20 @@ def test_eval_files_are_reused_only_for_their_fingerprint(tmp_path, capsys):
     fp = eval_fingerprint(cfg, train)
     path = tmp_path / "g.npz"
     assert load_current(path, fp) is None  # no file yet
-    _save_npz(path, returns=np.arange(3.0), fingerprint=fp)
-    np.testing.assert_array_equal(load_current(path, fp), np.arange(3.0))
+    _save_npz(path, returns=np.arange(3.0), curves=np.ones(2), fingerprint=fp, wall_s=1.0)
+    found = load_current(path, fp)
+    assert set(found) == {"returns", "curves"}
+    np.testing.assert_array_equal(found["returns"], np.arange(3.0))
     # another eval setting, or the group retrained with another config: not reused
     assert load_current(path, eval_fingerprint(parse_suite(dict(TINY, eval=dict(TINY["eval"], seed=1))), train)) is None
     (train / "config.yaml").write_text("static: {total_steps: 2000}\n")
     assert eval_fingerprint(cfg, train) != fp and load_current(path, eval_fingerprint(cfg, train)) is None
     assert eval_fingerprint(cfg) != fp  # the PD-alone grid depends on the eval settings only
-    # a file from before fingerprints: reused, and said so
+    # and on the robot model
+    fetch = parse_suite(dict(TINY, env={"robot": "fetch"}))
+    assert eval_fingerprint(fetch) != eval_fingerprint(cfg)
+    # a file without a fingerprint is not reused, and said so
     _save_npz(path, returns=np.ones(2))
     capsys.readouterr()
-    np.testing.assert_array_equal(load_current(path, fp), np.ones(2))
-    assert "before evaluation fingerprints" in capsys.readouterr().out
+    assert load_current(path, fp) is None
+    assert "not reused" in capsys.readouterr().out

@@ -12,9 +12,31 @@ D = np.linspace(0.1, 1.1, 10)
 PD_GRID = 200.0 + 100.0 * np.outer(np.ones(10), np.linspace(-1, 1, 10))  # 100..300 along D
 
 
-def run(variant, dof, grid_seeds, alone_seeds=(300.0, 300.0, 300.0), auc=None):
+def curve(seed_curves):
+    """An ``extra.eval_curve`` entry (summary.curve_entry) from per-seed curves [S, K]."""
+    c = np.asarray(seed_curves, np.float64)
+    return {
+        "steps": list(range(c.shape[1])),
+        "mean": c.mean(0).tolist(),
+        "sem": (c.std(0, ddof=1) / np.sqrt(c.shape[0])).tolist(),
+        "seed_curves": c.tolist(),
+        "seed_auc": c[:, 1:].mean(1).tolist(),
+        "auc_mean": float(c[:, 1:].mean()),
+        "final_mean": float(c[:, -1].mean()),
+        "initial_mean": float(c[:, 0].mean()),
+        "starts": 10,
+    }
+
+
+def rising(height, rise=100.0):
+    """Three seeds' curves from height - rise to height (initial point, then 4 points)."""
+    return [[height - rise + k, height - 5 + k, height + k, height - 2 + k, height + k] for k in (-1, 0, 1)]
+
+
+def run(variant, dof, grid_seeds, alone_seeds=(300.0, 300.0, 300.0), auc=None, eval_curve=None):
     """A summary run as jaxrl_hrc.studies.hrc.summary.regime_run writes it, from per-seed grids [S, 10, 10]
-    (``auc``: the mean training return; by default the mean grid return)."""
+    (``auc``: the mean training return; by default the mean grid return; ``eval_curve``: per-seed
+    evaluation curves [S, K])."""
     g = np.asarray(grid_seeds, np.float64)
     mean = g.mean(0)
     sem = g.std(0, ddof=1) / np.sqrt(g.shape[0])
@@ -37,6 +59,7 @@ def run(variant, dof, grid_seeds, alone_seeds=(300.0, 300.0, 300.0), auc=None):
             "alone_return_mean": float(alone.mean()),
             "alone_return_sem": float(alone.std(ddof=1) / np.sqrt(alone.size)),
             "alone_returns": [[a, a] for a in alone],
+            **({"eval_curve": curve(eval_curve)} if eval_curve is not None else {}),
         },
     }
 
@@ -83,11 +106,15 @@ def test_bimodality_coefficient_matches_scipy_moments():
     assert claims.bimodality_coefficient(two) > 0.8
 
 
+NONE_HEIGHT = dict(zip(claims.PD_DOFS, (200.0, 250.0, 300.0, 330.0, 310.0)))  # rises to 5 DOF, 6 lower
+
+
 def full_runs(one_levels=(-50, -20, 0, 10, 30), bad_level=-80, all_grid=None):
     runs = []
     for i, d in enumerate(claims.PD_DOFS):
-        runs.append(run("none", d, seeds_of(0), alone_seeds=(320.0, 322.0, 324.0)))
-        runs.append(run("one", d, seeds_of(one_levels[i])))
+        none_curve = rising(NONE_HEIGHT[d])
+        runs.append(run("none", d, seeds_of(0), alone_seeds=(320.0, 322.0, 324.0), eval_curve=none_curve))
+        runs.append(run("one", d, seeds_of(one_levels[i]), eval_curve=rising(250.0 + one_levels[i])))
         runs.append(run("good", d, seeds_of(one_levels[i])))
         runs.append(run("bad", d, seeds_of(bad_level)))
         runs.append(
@@ -99,6 +126,7 @@ def full_runs(one_levels=(-50, -20, 0, 10, 30), bad_level=-80, all_grid=None):
         )
     runs.append(run("robot_robot", 5, seeds_of(0), alone_seeds=(250.0, 255.0, 260.0)))
     runs.append(run("more_info", 5, seeds_of(one_levels[3] + 2)))
+    runs.append(run("more_info_text", 5, seeds_of(one_levels[3] - 30)))
     return runs
 
 
@@ -115,24 +143,52 @@ def test_every_claim_holds_on_a_summary_built_to_satisfy_it():
     pd = out["all_bimodal_in_D"]["numbers"]["pd_alone"]
     assert pd["eta2_D"] == pytest.approx(1.0) and pd["eta2_P"] == pytest.approx(0.0)
     assert out["more_info_no_gain"]["numbers"]["worse_beyond_2se"] is False
+    assert out["more_info_text_no_gain"]["numbers"]["worse_beyond_2se"] is True  # 30 below one@5
+    assert out["none_learns"]["numbers"]["dofs_holding"] == 5
+    assert out["none_learns"]["numbers"]["dof2"]["rise"] == pytest.approx(100.0)
+    assert out["none_dof_trend"]["numbers"]["rho_dof2_5"] == pytest.approx(1.0)
+    assert out["none_dof_trend"]["numbers"]["none@6_curve_mean"] == pytest.approx(310.0 - 1.75)
 
 
-def test_dof_trend_ranks_the_training_curves_not_the_grid():
-    """Fig. 5.4 is the training curve with the training partner: the DOF trend reads the `one`
-    regime's mean training return, whatever the grid means do."""
-    runs = full_runs()  # grid means rise with DOF
+def _with_one_curves(runs, heights):
+    return [
+        run("one", r["extra"]["dof"], seeds_of(0), eval_curve=rising(heights[r["extra"]["dof"]]), auc=r["auc_mean"])
+        if r["variant"] == "one"
+        else r
+        for r in runs
+    ]
+
+
+def test_dof_trend_ranks_the_evaluation_curves_not_the_grid():
+    """Fig. 5.4 evaluates the policy during training with its partner: the DOF trend reads the
+    `one` regime's evaluation curves, whatever the grid means or the training episodes do."""
     falling = dict(zip(claims.PD_DOFS, (300.0, 290.0, 280.0, 270.0, 260.0)))
-    runs = [dict(r, auc_mean=falling[r["extra"]["dof"]]) if r["variant"] == "one" else r for r in runs]
+    runs = [dict(r, auc_mean=400.0 - i) if r["variant"] == "one" else r for i, r in enumerate(full_runs())]
+    runs = _with_one_curves(runs, falling)
+    runs = [r if r["variant"] != "one" else dict(r, final_return_mean=r["extra"]["dof"]) for r in runs]
     out = by_name(claims.check_claims(summary(runs)))["one_dof_trend"]
     assert out["verdict"] == "does not hold"
     assert out["numbers"]["rho"] == pytest.approx(-1.0) and out["numbers"]["rho_grid_mean"] == pytest.approx(1.0)
-    # two disjoint adjacent swaps (sum d^2 = 4) still hold; without training curves: not run
+    assert out["numbers"]["rho_last_point"] == pytest.approx(-1.0)
+    # two disjoint adjacent swaps (sum d^2 = 4) still hold; without evaluation curves: not run
     swapped = dict(zip(claims.PD_DOFS, (2.0, 1.0, 4.0, 3.0, 5.0)))
-    runs = [dict(r, auc_mean=swapped[r["extra"]["dof"]]) if r["variant"] == "one" else r for r in runs]
-    out = by_name(claims.check_claims(summary(runs)))["one_dof_trend"]
+    out = by_name(claims.check_claims(summary(_with_one_curves(runs, swapped))))["one_dof_trend"]
     assert out["numbers"]["rho"] == pytest.approx(0.8) and out["verdict"] == "holds"
-    runs = [dict(r, auc_mean=None) if r["variant"] == "one" else r for r in runs]
-    assert by_name(claims.check_claims(summary(runs)))["one_dof_trend"]["verdict"] == "not run"
+    runs = [run("one", r["extra"]["dof"], seeds_of(0)) if r["variant"] == "one" else r for r in runs]
+    out = by_name(claims.check_claims(summary(runs)))["one_dof_trend"]
+    assert out["verdict"] == "not run" and out["numbers"]["missing"][0] == "eval_curve of one@2"
+
+
+def test_none_curves_that_do_not_rise_fail_fig_5_2():
+    flat = [r for r in full_runs() if not (r["variant"] == "none" and r["extra"]["dof"] == 3)]
+    noisy = [[250.0 + k, 260.0, 240.0, 250.0, 250.0 - k] for k in (-1.0, 0.0, 1.0)]  # last - first: 2, 0, -2
+    flat.append(run("none", 3, seeds_of(0), eval_curve=noisy))
+    out = by_name(claims.check_claims(summary(flat)))
+    assert out["none_learns"]["verdict"] == "does not hold" and out["none_learns"]["numbers"]["dofs_holding"] == 4
+    falls = [r for r in full_runs() if r["variant"] != "none"]
+    falls += [run("none", d, seeds_of(0), eval_curve=rising(400.0 - 40 * d)) for d in claims.PD_DOFS]
+    trend = by_name(claims.check_claims(summary(falls)))["none_dof_trend"]
+    assert trend["verdict"] == "does not hold" and trend["numbers"]["rho_dof2_5"] == pytest.approx(-1.0)
 
 
 def test_a_clearly_worse_more_info_is_flagged():
@@ -145,6 +201,7 @@ def test_claims_fail_or_are_inconclusive_when_the_numbers_say_so():
     runs = full_runs(one_levels=(30, 10, 0, -20, -50), bad_level=0, all_grid=None)
     runs = [r for r in runs if r["variant"] != "robot_robot"]
     runs.append(run("robot_robot", 5, seeds_of(0), alone_seeds=(318.0, 322.0, 326.0)))  # same as none@5
+    runs = [r for r in runs if r["variant"] != "more_info_text"] + [run("more_info_text", 5, seeds_of(-20 + 40))]
     runs = [r for r in runs if r["variant"] != "more_info"] + [run("more_info", 5, seeds_of(-20 + 40))]
     out = by_name(claims.check_claims(summary(runs)))
     assert out["one_dof_trend"]["verdict"] == "does not hold"  # DOF and return anti-correlated
@@ -153,7 +210,8 @@ def test_claims_fail_or_are_inconclusive_when_the_numbers_say_so():
     assert out["bad_hurts"]["verdict"] == "does not hold"
     assert out["all_bimodal_in_D"]["verdict"] == "does not hold"  # a linear ramp in D is not bimodal
     assert out["robot_robot_worse"]["verdict"] == "inconclusive"
-    assert out["more_info_no_gain"]["verdict"] == "does not hold"  # +40 on a mean of 180
+    assert out["more_info_no_gain"]["verdict"] == "does not hold"  # +40 on a mean of 180 (good@5)
+    assert out["more_info_text_no_gain"]["verdict"] == "does not hold"  # the same against one@5
     pd_low = summary(runs)
     pd_low["runs"] = [r for r in runs if r["variant"] != "none"] + [
         run("none", d, seeds_of(0), alone_seeds=(250.0, 251.0, 252.0)) for d in claims.PD_DOFS

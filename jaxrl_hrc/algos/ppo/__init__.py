@@ -2,10 +2,12 @@
 
 ``make_trainer(static, env)`` / ``make_train(static, env)`` follow ``jaxrl_hrc.core.trainer``;
 ``act`` / ``evaluate`` / ``save_policy`` / ``load_policy`` export trained policies
-(``policy_from_carry(carry, net_config(static, env))`` extracts one from a final carry).
+(``policy_from_carry(carry, net_config(static, env))`` extracts one from a final carry;
+``snapshot_policies`` the ones kept every ``snapshot_every`` updates, taken at ``snapshot_steps``).
 """
 
 from jaxrl_hrc.algos.ppo.policy import PolicyParams, act, evaluate, evaluate_fn, load_policy, save_policy
+from jaxrl_hrc.algos.ppo.snapshots import snapshot_steps
 from jaxrl_hrc.algos.ppo.train import (
     HPARAM_SCHEMA,
     STATIC_SCHEMA,
@@ -15,6 +17,7 @@ from jaxrl_hrc.algos.ppo.train import (
     make_trainer,
     net_config,
     policy_from_carry,
+    snapshot_policies,
 )
 
 __all__ = [
@@ -32,4 +35,6 @@ __all__ = [
     "net_config",
     "policy_from_carry",
     "save_policy",
+    "snapshot_policies",
+    "snapshot_steps",
 ]

@@ -8,12 +8,13 @@ max_grad_norm 0.5, Adam eps 1e-5, 1M steps, one Adam over both networks with one
 gradient-norm clip. Our default rollout is 8 envs x 256 steps (= 2,048) rather than
 baselines' 1 x 2,048: same batch and minibatches, more parallelism.
 
-Rewards are not normalised (a documented choice): baselines' run script wraps Gym's MuJoCo
-envs in ``VecNormalize`` (observations and rewards), but the thesis's env is its own and
-§4.2.4 says only "an adaptation of openAI's baseline code". We normalise observations
-only, so values are in return units (at most 1 / (1 - gamma) = 100 on BallTable, whose
-rewards are in [0, 1]) and the clipped value loss's ``clip_eps`` bounds how far V moves
-per update in those units.
+Baselines' run script wraps Gym's MuJoCo envs in ``VecNormalize`` (observations and
+rewards). Observations are normalised by default here (``normalize_obs``); rewards only with
+``normalize_reward`` (off by default so other envs' results keep their return units; the
+ball-table configs turn it on). With it, the learner's rewards, hence values and the
+clipped value loss's ``clip_eps``, are in units of the running std of the discounted
+return, as in baselines; the episode log keeps the raw rewards (baselines' ``Monitor``).
+Every difference from ppo2 is listed in docs/guide/ppo.md.
 
 Observation statistics are frozen during an update (rollout, GAE and SGD all see the
 same normalisation, so the first epoch's ratio is exactly 1) and then merged with the
@@ -36,8 +37,17 @@ from jaxrl_hrc.algos.ppo import networks as nets
 from jaxrl_hrc.algos.ppo.episodes import vec_log_init, vec_log_step
 from jaxrl_hrc.algos.ppo.gae import gae
 from jaxrl_hrc.algos.ppo.loss import ppo_loss
-from jaxrl_hrc.algos.ppo.normalize import ObsNorm, normalize, obs_norm_init, obs_norm_update
+from jaxrl_hrc.algos.ppo.normalize import (
+    ObsNorm,
+    RetNorm,
+    normalize,
+    obs_norm_init,
+    obs_norm_update,
+    ret_norm_init,
+    ret_norm_step,
+)
 from jaxrl_hrc.algos.ppo.policy import PolicyParams, evaluate
+from jaxrl_hrc.algos.ppo.snapshots import n_snapshots, snapshots_init, snapshots_record
 from jaxrl_hrc.core.episode_log import EpisodeLog
 from jaxrl_hrc.core.schema import ConfigError, Field, validate
 from jaxrl_hrc.core.trainer import Trainer, train_from_trainer
@@ -50,6 +60,8 @@ STATIC_SCHEMA = {
     "num_minibatches": Field(int, 32, min=1, doc="minibatches per epoch; must divide num_envs*num_steps"),
     "hidden": Field(list, [64, 64, 64], min=1, item_type=int, doc="hidden sizes of both MLPs (§4.2.6)"),
     "normalize_obs": Field(bool, True, doc="running mean/std observation normalisation"),
+    "normalize_reward": Field(bool, False, doc="rewards / running std of the discounted return (VecNormalize)"),
+    "snapshot_every": Field(int, 0, min=0, doc="keep the policy every this many updates for evaluation; 0: none"),
     "anneal_lr": Field(bool, True, doc="lr decays linearly to 0 over the run"),
     "clip_value_loss": Field(bool, True, doc="baselines' clipped value loss"),
     "normalize_advantage": Field(bool, True, doc="per-minibatch advantage normalisation"),
@@ -73,6 +85,8 @@ class PPOCarry:
     params: dict  # {"policy", "value"}
     opt_state: object
     obs_norm: ObsNorm
+    ret_norm: RetNorm  # reward scaling state (updated only with normalize_reward)
+    snapshots: object  # None, or {"net", "obs_norm"} with a leading [K] (snapshots.py)
     env_state: object  # [N] batched
     obs: jax.Array  # [N, obs_dim] raw
     key: jax.Array
@@ -97,6 +111,7 @@ class _Layout:
     config: nets.NetConfig
     batch: int  # env steps per rollout: num_envs * num_steps
     n_updates: int
+    n_snapshots: int  # policy snapshots kept (0: none)
 
 
 _STAT_KEYS = ("pg_loss", "v_loss", "entropy", "approx_kl", "clip_frac")
@@ -110,7 +125,9 @@ def _layout(static: dict, env) -> _Layout:
         raise ConfigError(f"static.num_minibatches: must divide num_envs*num_steps={batch}, got {n_mb}")
     if s["total_steps"] < batch:
         raise ConfigError(f"static.total_steps: must be >= num_envs*num_steps={batch}, got {s['total_steps']}")
-    return _Layout(s, env, AutoReset(env), net_config(s, env), batch, s["total_steps"] // batch)
+    n_updates = s["total_steps"] // batch
+    k = n_snapshots(s["snapshot_every"], n_updates)
+    return _Layout(s, env, AutoReset(env), net_config(s, env), batch, n_updates, k)
 
 
 def _norm_obs(lay: _Layout, norm, obs):
@@ -123,10 +140,13 @@ def _init(lay: _Layout, key, hparams, env_params) -> PPOCarry:
     params = nets.init_networks(k_net, lay.config)
     obs, env_state = jax.vmap(lay.env.reset, in_axes=(0, None))(jax.random.split(k_reset, n_envs), env_params)
     dtype = jnp.zeros(()).dtype
+    norm = obs_norm_init(lay.config.obs_dim)
     return PPOCarry(
         params=params,
         opt_state=_optimizer(hparams["max_grad_norm"]).init(params),
-        obs_norm=obs_norm_init(lay.config.obs_dim),
+        obs_norm=norm,
+        ret_norm=ret_norm_init(n_envs),
+        snapshots=snapshots_init(params["policy"], norm, lay.n_snapshots),
         env_state=env_state,
         obs=obs,
         key=key,
@@ -137,15 +157,16 @@ def _init(lay: _Layout, key, hparams, env_params) -> PPOCarry:
     )
 
 
-def _rollout(lay: _Layout, carry: PPOCarry, env_params):
+def _rollout(lay: _Layout, carry: PPOCarry, env_params, gamma):
     """``num_steps`` steps of the ``num_envs`` envs under the current policy and frozen
-    observation statistics; returns the advanced carry and the trajectory [T, N, ...]."""
+    observation statistics; returns the advanced carry and the trajectory [T, N, ...]
+    (``reward``: scaled with ``normalize_reward``, whose statistics move every step)."""
     config, n_envs = lay.config, lay.s["num_envs"]
     params, norm = carry.params, carry.obs_norm
     v_step = jax.vmap(lay.env.step, in_axes=(0, 0, 0, None))
 
     def step(c, _):
-        env_state, obs, key, log = c
+        env_state, obs, key, log, rn = c
         key, k_act, k_step = jax.random.split(key, 3)
         x = _norm_obs(lay, norm, obs)
         dist = nets.policy_apply(config, params["policy"], x)
@@ -155,22 +176,25 @@ def _rollout(lay: _Layout, carry: PPOCarry, env_params):
         obs2, env_state, r, term, trunc, info = v_step(keys, env_state, nets.to_env_action(config, a), env_params)
         done = term | trunc
         log = vec_log_step(log, r, done)
+        reward = r.astype(value.dtype)
+        if lay.s["normalize_reward"]:
+            rn, reward = ret_norm_step(rn, reward, done, gamma)
         tr = {
             "raw_obs": obs,
             "obs": x,
             "action": a,
             "logp": nets.log_prob(config, dist, a),
             "value": value,
-            "reward": r.astype(value.dtype),
+            "reward": reward,
             "terminated": term,
             "done": done,
             "final_obs": info["final_obs"],
         }
-        return (env_state, obs2, key, log), tr
+        return (env_state, obs2, key, log, rn), tr
 
-    init = (carry.env_state, carry.obs, carry.key, carry.log)
-    (env_state, obs, key, log), traj = jax.lax.scan(step, init, None, length=lay.s["num_steps"])
-    return carry.replace(env_state=env_state, obs=obs, key=key, log=log), traj
+    init = (carry.env_state, carry.obs, carry.key, carry.log, carry.ret_norm)
+    (env_state, obs, key, log, rn), traj = jax.lax.scan(step, init, None, length=lay.s["num_steps"])
+    return carry.replace(env_state=env_state, obs=obs, key=key, log=log, ret_norm=rn), traj
 
 
 def _sgd_data(lay: _Layout, carry: PPOCarry, traj, hparams) -> dict:
@@ -219,18 +243,21 @@ def _sgd_epochs(lay: _Layout, carry: PPOCarry, data: dict, hparams):
 
 
 def _update(lay: _Layout, carry: PPOCarry, hparams, env_params) -> PPOCarry:
-    carry, traj = _rollout(lay, carry, env_params)
+    carry, traj = _rollout(lay, carry, env_params, hparams["gamma"])
     data = _sgd_data(lay, carry, traj, hparams)
     params, opt_state, st, key = _sgd_epochs(lay, carry, data, hparams)
     norm = carry.obs_norm
     if lay.s["normalize_obs"]:
         norm = obs_norm_update(norm, traj["raw_obs"].reshape(lay.batch, -1))
+    done = carry.update_idx + 1
+    snaps = snapshots_record(carry.snapshots, params["policy"], norm, done, max(lay.s["snapshot_every"], 1))
     return carry.replace(
         params=params,
         opt_state=opt_state,
         obs_norm=norm,
+        snapshots=snaps,
         key=key,
-        update_idx=carry.update_idx + 1,
+        update_idx=done,
         stats={k: jnp.mean(v) for k, v in st.items()},
     )
 
@@ -266,6 +293,13 @@ def make_trainer(static: dict, env) -> Trainer:
 def policy_from_carry(carry: PPOCarry, config: nets.NetConfig) -> PolicyParams:
     """The trained policy (network + observation statistics) of a PPO carry."""
     return PolicyParams(net=carry.params["policy"], obs_norm=carry.obs_norm, config=config)
+
+
+def snapshot_policies(carry: PPOCarry, config: nets.NetConfig) -> PolicyParams:
+    """The policies kept during training (leading axes: the carry's batch, then [K])."""
+    if carry.snapshots is None:
+        raise ValueError("static.snapshot_every: 0 kept no policy snapshots; set it > 0")
+    return PolicyParams(net=carry.snapshots["net"], obs_norm=carry.snapshots["obs_norm"], config=config)
 
 
 def net_config(static: dict, env) -> nets.NetConfig:

@@ -13,20 +13,30 @@ between regimes is judged conservatively.
 - **robot_alone** (§5.1.3, "Both the four and five DOF agents ... perform on par or even
   better than ... the best emulated human acting alone"): the ``none`` policy with the
   human still, at 4 and 5 DOF, reaches at least 98 % of the best PD-alone cell.
+- **none_learns** (§5.1.3, Fig. 5.2: "regardless of the number of DOF, the agent's average
+  reward increased with the number of time steps"): at every DOF, the ``none`` policy's
+  evaluation curve (``curves``: greedy, the training conditions, standard starts) ends above
+  its initial point by more than two standard errors (paired over seeds).
+- **none_dof_trend** (§5.1.3, Fig. 5.2: "The average performance of each agent seems to
+  increase with the number of DOF it control, except for the six DOF"): Spearman's rank
+  correlation between DOF 2-5 and the height of ``none``'s evaluation curve (mean over its
+  points after the initial one) is at least 0.8 (one adjacent swap among four); 6 DOF is
+  reported, not ranked.
 - **one_dof_trend** (§5.1.4, single good collaborator, "As seen in Figure 5.4 ... the general
   trend of higher DOF outperforming lower DOF seem to be consistent although oscillating"):
-  Fig. 5.4 is the return over training with the training partner (P = 1, D = 0.2, v = 1),
-  so the rule ranks the ``one`` regime's training curves: Spearman's rank correlation
-  between DOF and the mean return over all training episodes (``auc_mean``; training
-  episodes start at random positions, Fig. 5.4's evaluations at one standard start) is at
-  least 0.8 (Σd² ≤ 4 over five DOFs: one adjacent swap gives 0.9, two disjoint ones 0.8).
-  The same correlation for the final training return and the mean grid return is reported.
+  Fig. 5.4 evaluates the policy during training with the training partner (P = 1, D = 0.2,
+  v = 1) from a standard start, so the rule ranks the ``one`` regime's evaluation curves:
+  Spearman's rank correlation between DOF and the curve's height (mean over its points after
+  the initial one) is at least 0.8 (Σd² ≤ 4 over five DOFs: one adjacent swap gives 0.9, two
+  disjoint ones 0.8). The same correlation for the curve's last point, the mean training
+  return (all training episodes, random starts) and the mean grid return is reported.
 - **one_6dof_every_cell** (§5.1.4, "The six DOF agent perform on par with the baseline or
   better for each combination of P and D"): every cell of ``one`` at 6 DOF has a seed-mean
   return of at least PD alone minus two standard errors (over seeds) of that cell.
 - **bad_hurts** (§5.1.4, "a poorly chosen training partner does have a negative effect"):
   at 4 or more of the 5 DOFs, ``bad``'s mean grid return is below the mean of ``one`` and
-  ``good`` by more than two standard errors.
+  ``good`` by more than two standard errors. The same difference against ``good`` alone on
+  the grids at v = ±1.5 (§4.3.1's speeds, both trained over them) is reported beside it.
 - **all_bimodal_in_D** (§5.1.4, all collaborators: bimodal distributions "related to the D
   parameter value"): at 3 or more DOFs, the 100 cell returns of ``all`` have Sarle's
   bimodality coefficient above 5/9 (the value of a uniform distribution) and D explains
@@ -38,10 +48,12 @@ between regimes is judged conservatively.
   four and five DOF"): ``robot_robot``'s return is below the ``none`` 5-DOF policy's
   return alone (human still), by more than two standard errors (the 5-DOF reading;
   the same difference against ``none`` at 4 DOF is reported alongside).
-- **more_info_no_gain** (§5.1.6, "no major improvement of the reward"): ``more_info``'s mean
-  grid return exceeds ``good`` at 5 DOF by less than 5 % of ``good``'s. A ``more_info``
-  that is worse by more than two standard errors also satisfies this one-sided rule; the
-  numbers say so (``worse_beyond_2se``) rather than hide it.
+- **more_info_no_gain**, **more_info_text_no_gain** (§5.1.6, "no major improvement of the
+  reward"), once per reading of §4.3.4: ``more_info`` (the Fig. 5.17 caption: the good ranges)
+  against ``good`` at 5 DOF, and ``more_info_text`` (the text: P = 1, D = 0.2) against ``one``; each
+  holds when the mean grid return exceeds its reference by less than 5 % of the reference's.
+  A variant that is worse by more than two standard errors also satisfies this one-sided
+  rule; the numbers say so (``worse_beyond_2se``) rather than hide it.
 """
 
 from __future__ import annotations
@@ -93,6 +105,17 @@ def _lookup(summary, claim, thesis, rule, need):
 
 def _alone_seed_means(run) -> np.ndarray:
     return np.asarray(run["extra"]["alone_returns"], np.float64).mean(-1)
+
+
+def _curve(run):
+    """The run's evaluation curve entry (``summary.curve_entry``) or None."""
+    return run["extra"].get("eval_curve")
+
+
+def _paired_rise(curve) -> tuple[float, float]:
+    """Mean over seeds of (last point - initial point) and its s.e. (paired)."""
+    c = np.asarray(curve["seed_curves"], np.float64)
+    return _mean_sem(c[:, -1] - c[:, 0])
 
 
 def spearman(x, y) -> float:
@@ -153,27 +176,64 @@ def check_robot_alone(summary) -> dict:
     )
 
 
+def _no_curves(claim, thesis, rule, keys) -> dict:
+    return _result(claim, thesis, rule, "not run", {"missing": [f"eval_curve of {v}@{d}" for v, d in keys]})
+
+
+def check_none_learns(summary) -> dict:
+    thesis = "§5.1.3 (Fig. 5.2): trained alone, the evaluated return rises with training at every DOF"
+    rule = "at all 5 DOFs: none's evaluation curve, last point - initial point > 2 s.e. (paired over seeds)"
+
+    def judge(runs, d):
+        curve = _curve(runs[("none", d)])
+        if curve is None:
+            return None, "eval_curve of none"
+        rise, se = _paired_rise(curve)
+        ok = rise > SE_FACTOR * se
+        return ok, {"initial": curve["initial_mean"], "final": curve["final_mean"], "rise": rise, "se": se, "holds": ok}
+
+    return _per_dof(summary, "none_learns", thesis, rule, ("none",), 5, judge)
+
+
+def check_none_dof_trend(summary) -> dict:
+    thesis = "§5.1.3 (Fig. 5.2): trained alone, the average return rises with DOF, except at six DOF"
+    rule = "Spearman rho(DOF 2-5, height of none's evaluation curve) >= 0.8; 6 DOF reported"
+    keys = [("none", d) for d in PD_DOFS]
+    runs, missing = _lookup(summary, "none_dof_trend", thesis, rule, keys[:4])
+    if missing:
+        return missing
+    present = [k for k in keys if k in runs and _curve(runs[k]) is not None]
+    if any(k not in present for k in keys[:4]):
+        return _no_curves("none_dof_trend", thesis, rule, [k for k in keys[:4] if k not in present])
+    height = {k[1]: _curve(runs[k])["auc_mean"] for k in present}
+    rho = spearman(PD_DOFS[:4], [height[d] for d in PD_DOFS[:4]])
+    numbers = {"rho_dof2_5": rho, **{f"none@{d}_curve_mean": h for d, h in height.items()}}
+    return _result("none_dof_trend", thesis, rule, "holds" if rho >= 0.8 - 1e-9 else "does not hold", numbers)
+
+
 def check_one_dof_trend(summary) -> dict:
     thesis = "§5.1.4 (Fig. 5.4): trained with one good collaborator, higher DOF does better"
-    rule = "Spearman rho(DOF, mean training return of `one`, all episodes) >= 0.8 over DOF 2-6"
+    rule = "Spearman rho(DOF, height of one's evaluation curve with its partner) >= 0.8 over DOF 2-6"
     keys = [("one", d) for d in PD_DOFS]
     runs, missing = _lookup(summary, "one_dof_trend", thesis, rule, keys)
     if missing:
         return missing
-    curve = [runs[k].get("auc_mean") for k in keys]
-    if any(c is None or not math.isfinite(c) for c in curve):
-        return _result("one_dof_trend", thesis, rule, "not run", {"missing": ["auc_mean of every one@DOF"]})
-    rho = spearman(PD_DOFS, curve)
-    final_train = [runs[k]["extra"].get("train_final_return_mean") for k in keys]
+    curves = [_curve(runs[k]) for k in keys]
+    if any(c is None for c in curves):
+        return _no_curves("one_dof_trend", thesis, rule, [k for k, c in zip(keys, curves) if c is None])
+    height = [c["auc_mean"] for c in curves]
+    rho = spearman(PD_DOFS, height)
     grid = [runs[k]["final_return_mean"] for k in keys]
     numbers = {
         "rho": rho,
+        "rho_last_point": spearman(PD_DOFS, [c["final_mean"] for c in curves]),
         "rho_grid_mean": spearman(PD_DOFS, grid),
-        **{f"one@{d}_training_mean": c for d, c in zip(PD_DOFS, curve)},
+        **{f"one@{d}_curve_mean": h for d, h in zip(PD_DOFS, height)},
         **{f"one@{d}_grid_mean": g for d, g in zip(PD_DOFS, grid)},
     }
-    if all(f is not None for f in final_train):
-        numbers["rho_final_training"] = spearman(PD_DOFS, final_train)
+    train = [runs[k].get("auc_mean") for k in keys]
+    if all(t is not None and math.isfinite(t) for t in train):
+        numbers["rho_training_episodes"] = spearman(PD_DOFS, train)
     # (the tolerance: rho of exactly 0.8 comes out as 0.7999... in floating point)
     return _result("one_dof_trend", thesis, rule, "holds" if rho >= 0.8 - 1e-9 else "does not hold", numbers)
 
@@ -225,6 +285,10 @@ def _per_dof(summary, claim, thesis, rule, need_per_dof, need: int, judge) -> di
             n_missing += 1
             continue
         ok, numbers[f"dof{d}"] = judge(runs, d)
+        if ok is None:  # the judge lacks a figure it needs (say, an evaluation curve)
+            missing.append(f"{numbers.pop(f'dof{d}')}@{d}")
+            n_missing += 1
+            continue
         n_hold += ok
     out = {"dofs_holding": n_hold, **numbers}
     if missing:
@@ -241,13 +305,14 @@ def check_bad_hurts(summary) -> dict:
         ref = np.concatenate([_seed_means(runs[("one", d)]), _seed_means(runs[("good", d)])])
         diff, se = _mean_diff(bad, ref)
         v = _diff_verdict(diff, se, want_negative=True)
-        return v == "holds", {
-            "bad": float(bad.mean()),
-            "one_good": float(ref.mean()),
-            "diff": diff,
-            "se": se,
-            "verdict": v,
-        }
+        numbers = {"bad": float(bad.mean()), "one_good": float(ref.mean()), "diff": diff, "se": se, "verdict": v}
+        vb, vg = runs[("bad", d)]["extra"].get("v_extra"), runs[("good", d)]["extra"].get("v_extra")
+        if vb and vg:  # v = +-1.5: bad against good (both trained over those speeds)
+            for k, speed in enumerate(vb["v"]):
+                dk, sk = _mean_diff(vb["seed_grid_return_mean"][k], vg["seed_grid_return_mean"][k])
+                numbers[f"diff_vs_good_at_v{speed:+g}"] = dk
+                numbers[f"se_vs_good_at_v{speed:+g}"] = sk
+        return v == "holds", numbers
 
     return _per_dof(summary, "bad_hurts", thesis, rule, ("bad", "one", "good"), 4, judge)
 
@@ -296,37 +361,44 @@ def check_robot_robot_worse(summary) -> dict:
     return _result("robot_robot_worse", thesis, rule, _diff_verdict(diff, se, want_negative=True), numbers)
 
 
-def check_more_info_no_gain(summary) -> dict:
-    thesis = "§5.1.6: more information (the human's sensors) brings no major gain"
-    rule = "more_info@5 mean grid return - good@5 < 5 % of good@5"
-    runs, missing = _lookup(summary, "more_info_no_gain", thesis, rule, [("more_info", 5), ("good", 5)])
+def _no_gain(summary, claim, thesis, variant, ref) -> dict:
+    rule = f"{variant}@5 mean grid return - {ref}@5 < 5 % of {ref}@5"
+    runs, missing = _lookup(summary, claim, thesis, rule, [(variant, 5), (ref, 5)])
     if missing:
         return missing
-    mi, good = _seed_means(runs[("more_info", 5)]), _seed_means(runs[("good", 5)])
-    diff, se = _mean_diff(mi, good)
-    return _result(
-        "more_info_no_gain",
-        thesis,
-        rule,
-        "holds" if diff < 0.05 * abs(good.mean()) else "does not hold",
-        {
-            "more_info": float(mi.mean()),
-            "good": float(good.mean()),
-            "diff": diff,
-            "se": se,
-            "worse_beyond_2se": bool(diff < -SE_FACTOR * se),
-        },
-    )
+    mi, base = _seed_means(runs[(variant, 5)]), _seed_means(runs[(ref, 5)])
+    diff, se = _mean_diff(mi, base)
+    numbers = {
+        variant: float(mi.mean()),
+        ref: float(base.mean()),
+        "diff": diff,
+        "se": se,
+        "worse_beyond_2se": bool(diff < -SE_FACTOR * se),
+    }
+    return _result(claim, thesis, rule, "holds" if diff < 0.05 * abs(base.mean()) else "does not hold", numbers)
+
+
+def check_more_info_no_gain(summary) -> dict:
+    thesis = "§5.1.6, Fig. 5.17 caption (good ranges): more information brings no major gain"
+    return _no_gain(summary, "more_info_no_gain", thesis, "more_info", "good")
+
+
+def check_more_info_text_no_gain(summary) -> dict:
+    thesis = "§5.1.6, §4.3.4 text (P = 1, D = 0.2): more information brings no major gain"
+    return _no_gain(summary, "more_info_text_no_gain", thesis, "more_info_text", "one")
 
 
 CHECKS = (
     check_robot_alone,
+    check_none_learns,
+    check_none_dof_trend,
     check_one_dof_trend,
     check_one_6dof_every_cell,
     check_bad_hurts,
     check_all_bimodal_in_d,
     check_robot_robot_worse,
     check_more_info_no_gain,
+    check_more_info_text_no_gain,
 )
 
 

@@ -52,36 +52,46 @@ def start_keys(trials: int, seed: int = 0):
     return jax.random.split(jax.random.PRNGKey(seed), trials)
 
 
+def episode_return(env, prm, act_fn, policy, key, max_steps: int):
+    """Return of one ``max_steps``-step episode of ``policy`` from ``env.reset(key, prm)``
+    (rewards count until the first ``terminated``).
+
+    ``act_fn(policy, obs) -> action``, or ``act_fn(policy, obs, key)`` when
+    ``act_fn.needs_key`` is set (a sampled action, keyed ``fold_in(step key, 1)``).
+    """
+    needs_key = getattr(act_fn, "needs_key", False)
+    obs, state = env.reset(key, prm)
+
+    def body(carry, k):
+        obs, state, ret, alive = carry
+        a = act_fn(policy, obs, jax.random.fold_in(k, 1)) if needs_key else act_fn(policy, obs)
+        obs, state, r, term, _, _ = env.step(k, state, a, prm)
+        ret = ret + jnp.where(alive, r, 0.0)
+        return (obs, state, ret, alive & ~term), None
+
+    init = (obs, state, jnp.zeros((), obs.dtype), jnp.ones((), bool))
+    (_, _, ret, _), _ = jax.lax.scan(body, init, jax.random.split(key, max_steps))
+    return ret
+
+
 def make_cell_returns(env, params, act_fn):
     """``fn(policies, cells [C, 2], v, keys [T, 2]) -> returns [B, C, T]``, jit-ready.
 
-    ``policies``: a pytree with leading axis B, ``act_fn(policy, obs) -> action`` for one
-    policy, or ``act_fn(policy, obs, key)`` when ``act_fn.needs_key`` is set (a sampled
-    action). ``params``: the env params (P/D/v ranges are overwritten per cell).
+    ``policies``: a pytree with leading axis B, ``act_fn`` as in ``episode_return``.
+    ``params``: the env params (P/D/v ranges are overwritten per cell). ``v``: one goal
+    speed (rad/s) for every cell, or one per cell [C].
     """
-    needs_key = getattr(act_fn, "needs_key", False)
 
     def episode(policy, p, d, v, key):
         prm = params.replace(P_lo=p, P_hi=p, D_lo=d, D_hi=d, v_lo=v, v_hi=v)
-        obs, state = env.reset(key, prm)
-
-        def body(carry, k):
-            obs, state, ret, alive = carry
-            a = act_fn(policy, obs, jax.random.fold_in(k, 1)) if needs_key else act_fn(policy, obs)
-            obs, state, r, term, _, _ = env.step(k, state, a, prm)
-            ret = ret + jnp.where(alive, r, 0.0)
-            return (obs, state, ret, alive & ~term), None
-
-        init = (obs, state, jnp.zeros((), obs.dtype), jnp.ones((), bool))
-        (_, _, ret, _), _ = jax.lax.scan(body, init, jax.random.split(key, params.max_steps))
-        return ret
+        return episode_return(env, prm, act_fn, policy, key, params.max_steps)
 
     def fn(policies, cells, v, keys):
         dtype = jnp.zeros(()).dtype
         cells = jnp.asarray(cells, dtype)
-        v = jnp.asarray(v, dtype)
+        v = jnp.broadcast_to(jnp.asarray(v, dtype), cells.shape[:1])
         over_keys = jax.vmap(episode, (None, None, None, None, 0))
-        over_cells = jax.vmap(over_keys, (None, 0, 0, None, None))
+        over_cells = jax.vmap(over_keys, (None, 0, 0, 0, None))
         return jax.vmap(over_cells, (0, None, None, None, None))(policies, cells[:, 0], cells[:, 1], v, keys)
 
     return fn
@@ -110,14 +120,14 @@ def zero_act(env, params):
 def evaluate_cells(
     env, params, policies, cells, v: float, trials: int, seed: int = 0, act_fn=None, deterministic: bool = True
 ):
-    """Returns [B, C, T] (numpy) of ``policies`` at ``cells`` in one jit; see ``make_cell_returns``.
-    ``act_fn`` defaults to the policies' mean action (``deterministic``) or a sample."""
+    """Returns [B, C, T] (numpy) of ``policies`` at ``cells`` in one jit; see ``make_cell_returns``
+    (``v``: a float or one per cell). ``act_fn`` defaults to the policies' mean action (``deterministic``) or a sample."""
     act_fn = act_fn or (policy_act if deterministic else sampled_act)
     fn = jax.jit(make_cell_returns(env, params, act_fn))
     return np.asarray(fn(policies, cells, v, start_keys(trials, seed)))
 
 
-def pd_alone(env, params, cells, v: float, trials: int, seed: int = 0):
+def pd_alone(env, params, cells, v, trials: int, seed: int = 0):
     """PD human alone (robot still) at ``cells``: returns [C, T]."""
     dummy = jnp.zeros((1,))
     return evaluate_cells(env, params, dummy, cells, v, trials, seed, zero_act(env, params))[0]

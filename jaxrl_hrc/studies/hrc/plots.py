@@ -8,9 +8,11 @@
   PD alone (green) and of PD + PPO (red), each cell a rug mark; for regimes trained
   without a collaborator also the robot alone (blue; per seed × trial episode, since
   alone every cell is the same).
-- ``learning_curves_<regime>.png`` (Fig. 5.2/5.4): mean training-episode return vs env
-  steps per learner, one line per DOF, mean ± s.e. over seeds. The thesis plotted
-  periodic evaluations from a standard start; we plot the training episodes themselves.
+- ``eval_curves_<regime>.png`` (Figs. 5.2, 5.4): the policy evaluated during training with
+  its training partner from the standard starts (``curves``) vs env steps per learner, one
+  line per DOF, mean ± s.e. over seeds: the thesis's plot.
+- ``learning_curves_<regime>.png``: mean training-episode return (random starts, sampled
+  actions) vs env steps per learner, the same layout, for comparison.
 """
 
 from __future__ import annotations
@@ -162,6 +164,26 @@ def learning_curves(path, entries, regime: str):
     plt.close(fig)
 
 
+def eval_curves(path, runs, regime: str):
+    """Figs. 5.2/5.4: evaluated return during training per DOF (runs with an ``eval_curve``)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4))
+    for run in runs:
+        c = run["extra"]["eval_curve"]
+        x, m, s = np.asarray(c["steps"]), np.asarray(c["mean"]), np.asarray(c["sem"])
+        ax.plot(x, m, marker=".", label=f"{run['extra']['dof']} DOF")
+        ax.fill_between(x, m - s, m + s, alpha=0.25)
+    ax.set_xlabel("env steps per learner")
+    ax.set_ylabel("evaluated return, training partner, standard starts")
+    ax.set_title(f"regime {regime} (mean ± s.e. over seeds)", fontsize=9)
+    ax.set_ylim(0, 400)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_suite(plot_dir, summary: dict, pd_returns, curves: dict) -> list[Path]:
     """All figures of a suite; ``curves[(regime, dof)] = (metrics.parquet, point index)``."""
     plot_dir = Path(plot_dir)
@@ -183,4 +205,7 @@ def plot_suite(plot_dir, summary: dict, pd_returns, curves: dict) -> list[Path]:
             path = plot_dir / f"{name}_{regime}.png"
             fn(path)
             written.append(path)
+        if all("eval_curve" in r["extra"] for r in runs):
+            eval_curves(plot_dir / f"eval_curves_{regime}.png", runs, regime)
+            written.append(plot_dir / f"eval_curves_{regime}.png")
     return written

@@ -10,10 +10,11 @@
 | ``all`` | P ∈ [0.1, 1.25], D ∈ [0.1, 1.1], v ∈ [−1.5, 1.5] (the test ranges) |
 | ``bad`` | P ∈ [0.1, 0.33], D ∈ [0.15, 0.25], v ∈ [−1.5, 1.5] |
 
-plus two at 5 DOF only: ``robot_robot`` (§4.3.3: one agent drives both manipulators,
-10-D action, full observation) and ``more_info`` (§4.3.4: the human's sensors too,
-``obs="full"``). §4.3.4's text says P = 1.0, D = 0.2, but Fig. 5.17/5.18 show the good
-range, and we use the good range.
+plus three at 5 DOF only: ``robot_robot`` (§4.3.3: one agent drives both manipulators,
+10-D action, full observation) and two readings of §4.3.4 (the human's sensors too,
+``obs="full"``): ``more_info_text`` as its text defines it (P = 1.0, D = 0.2, v = 1.0, the
+``one`` partner) and ``more_info`` as the captions of Figs. 5.17 and 5.18 state it (the
+``good`` ranges). The thesis does not say which one it ran; both are trained and reported.
 
 Choices where the thesis is silent, all documented here and tested:
 - ``none`` runs as the PD env with P = D = 0: the PD target is then 0 every step and the
@@ -39,9 +40,9 @@ RANGES = {
     "bad": {"P": (0.1, 0.33), "D": (0.15, 0.25), "v": (-1.5, 1.5)},
 }
 PD_REGIMES = ("none", "one", "good", "all", "bad")  # run at every DOF of the config
-FIXED_DOF = {"robot_robot": 5, "more_info": 5}  # §4.3.3, §4.3.4
+FIXED_DOF = {"robot_robot": 5, "more_info_text": 5, "more_info": 5}  # §4.3.3, §4.3.4
 REGIMES = PD_REGIMES + tuple(FIXED_DOF)
-_RANGE_OF = {"robot_robot": "none", "more_info": "good"}
+_RANGE_OF = {"robot_robot": "none", "more_info_text": "one", "more_info": "good"}
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,12 @@ class Regime:
     obs: str  # BallTable obs
     ranges: dict  # {"P": (lo, hi), "D": ..., "v": ...}
     with_collaborator: bool  # a PD human trains alongside (False: none, robot_robot)
+
+    @property
+    def trains_v_range(self) -> bool:
+        """Trained over a range of goal speeds (§4.3.1: v in [-1.5, 1.5]), not one speed."""
+        lo, hi = self.ranges["v"]
+        return lo != hi
 
     @property
     def env_static(self) -> dict:
@@ -73,7 +80,7 @@ class Regime:
 
 
 def regime(name: str, dof: int | None = None) -> Regime:
-    """The ``Regime`` ``name`` at ``dof`` (ignored for robot_robot / more_info: 5 DOF)."""
+    """The ``Regime`` ``name`` at ``dof`` (ignored for robot_robot and the more_info pair: 5 DOF)."""
     if name not in REGIMES:
         raise ConfigError(f"regimes: unknown regime {name!r}; allowed: {', '.join(REGIMES)}")
     dof = FIXED_DOF.get(name, dof)

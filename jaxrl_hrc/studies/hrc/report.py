@@ -21,19 +21,31 @@ def regime_table(summary) -> list[str]:
     """Markdown rows: one per regime × DOF, in the thesis's regime order."""
     order = {r: i for i, r in enumerate(REGIMES)}
     runs = sorted(summary["runs"], key=lambda r: (order.get(r["variant"], 99), r["extra"]["dof"]))
+    speeds = next((r["extra"]["v_extra"]["v"] for r in runs if "v_extra" in r["extra"]), [])
     rows = [
         "| regime | DOF | seeds | grid return mean ± s.e. | cell min | cell max | cells improved over PD alone "
-        "| robot alone (human still) ± s.e. |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| robot alone (human still) ± s.e. | "
+        + "".join(f"grid at v = {v:+g} | " for v in speeds)
+        + "eval curve: first / last / mean |",
+        "| --- " * (9 + len(speeds)) + "|",
     ]
     for r in runs:
         ex = r["extra"]
+        vx = ex.get("v_extra")
+        cells = [_fmt(m) for m in vx["return_mean"]] if vx else []
+        c = ex.get("eval_curve")
+        curve = f"{_fmt(c['initial_mean'])} / {_fmt(c['final_mean'])} / {_fmt(c['auc_mean'])}" if c else "–"
         rows.append(
             f"| {r['variant']} | {ex['dof']} | {r['n_seeds']} | {_fmt(r['final_return_mean'])} ± "
             f"{_fmt(r['final_return_sem'])} | {_fmt(ex['return_min'])} | {_fmt(ex['return_max'])} | "
             f"{100 * ex['frac_cells_improved']:.0f} % | {_fmt(ex['alone_return_mean'])} ± "
-            f"{_fmt(ex['alone_return_sem'])} |"
+            f"{_fmt(ex['alone_return_sem'])} | "
+            + "".join(f"{x} | " for x in (cells or ["–"] * len(speeds)))
+            + curve
+            + " |"
         )
+    if speeds:
+        rows += ["", "Grids at other speeds are evaluated for the regimes trained over a speed range only."]
     return rows
 
 
@@ -90,7 +102,7 @@ def render(summary, title: str, intro: list[str], plots_rel: str | None = None) 
     if plots_rel is not None:
         lines += ["## Figures", ""]
         for regime in sorted({r["variant"] for r in summary["runs"]}, key=lambda r: REGIMES.index(r)):
-            for kind in ("heatmaps", "distributions", "learning_curves"):
+            for kind in ("heatmaps", "distributions", "eval_curves", "learning_curves"):
                 lines.append(f"![{kind} {regime}]({plots_rel}/{kind}_{regime}.png)")
         lines.append("")
     return "\n".join(lines)

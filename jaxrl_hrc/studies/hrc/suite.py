@@ -6,7 +6,10 @@ Stages, each timed and printed:
    sweep training all its regimes × seeds in one jit per chunk (regimes are zipped grid
    points of the traced P/D/v ranges), into ``OUT/train/<group>/``.
 3. Per group: the final PPO carries (the sweep's last checkpoints) -> policies, all
-   evaluated in one jit at the grid cells plus the alone cell (P = D = 0).
+   evaluated in one jit at the grid cells plus the alone cell (P = D = 0); the regimes
+   trained over a v range also on the grid at each ``eval.v_extra`` speed (§4.3.1); and
+   every learner's policy snapshots with its training partner from standard starts
+   (``curves``, Figs. 5.2/5.4), when ``ppo.static.snapshot_every`` keeps them.
 4. ``OUT/hrc.json`` (one run per regime × DOF, ``summary.regime_run``) and the figures
    in ``OUT/plots/``.
 
@@ -36,6 +39,7 @@ from jaxrl_hrc.engine.store.atomic import atomic_write_bytes, atomic_write_json,
 from jaxrl_hrc.engine.store.checkpoint import load_checkpoint
 from jaxrl_hrc.engine.store.run_info import device_name, run_info
 from jaxrl_hrc.engine.sweep import resolved_config, run_experiment
+from jaxrl_hrc.studies.hrc import curves as curve_eval
 from jaxrl_hrc.studies.hrc import grid_eval
 from jaxrl_hrc.studies.hrc.regimes import by_group, suite_regimes
 from jaxrl_hrc.studies.hrc.suite_config import SuiteConfig, group_experiment
@@ -62,8 +66,9 @@ def training_finished(exp, train_dir: Path) -> bool:
     return yaml.safe_load(cfg_path.read_text()) == want
 
 
-def final_policies(exp, train_dir: Path):
-    """The trained ``PolicyParams`` of a finished sweep, batched [B] in batch order.
+def final_carries(exp, train_dir: Path):
+    """The final PPO carries of a finished sweep, batched [B] in batch order, with the env,
+    its default params and the sweep's batch (``batch.env_params``: each learner's).
 
     Read from the sweep's checkpoints (each memory group's whole carry after its last
     chunk); a group's file may be padded to the device count, so its size is read from
@@ -89,7 +94,13 @@ def final_policies(exp, train_dir: Path):
     if sum(jax.tree_util.tree_leaves(p[1])[0].shape[0] for p in parts) != batch.size:
         raise RuntimeError(f"{train_dir}: checkpoints do not cover the batch of {batch.size}")
     carry = jax.tree_util.tree_map(lambda *xs: np.concatenate(xs), *[p[1] for p in parts])
-    return ppo.policy_from_carry(carry, ppo.net_config(v.static, env)), env, params
+    return carry, env, params, batch, v.static
+
+
+def final_policies(exp, train_dir: Path):
+    """The trained ``PolicyParams`` of a finished sweep, batched [B] in batch order."""
+    carry, env, params, _, static = final_carries(exp, train_dir)
+    return ppo.policy_from_carry(carry, ppo.net_config(static, env)), env, params
 
 
 def _save_npz(path: Path, **arrays) -> None:
@@ -103,49 +114,75 @@ def _cells(cfg: SuiteConfig):
     return p_values, d_values, grid_eval.grid_cells(p_values, d_values, [grid_eval.ALONE])
 
 
+def _v_extra_cells(cfg: SuiteConfig):
+    """The grid once per ``eval.v_extra`` speed: cells [V·nP·nD, 2], speeds [V·nP·nD], trials."""
+    grid = _cells(cfg)[2][:-1]
+    vs = list(cfg.eval["v_extra"])
+    cells = np.concatenate([grid] * len(vs)) if vs else np.zeros((0, 2))
+    speeds = np.repeat(np.asarray(vs, np.float64), len(grid))
+    return cells, speeds, cfg.eval["v_extra_trials"] or cfg.eval["trials"]
+
+
+def _by_speed(cfg: SuiteConfig, returns):
+    """[..., V·nP·nD, T] -> [..., V, nP, nD, T]."""
+    r = np.asarray(returns)
+    return r.reshape(r.shape[:-2] + (len(cfg.eval["v_extra"]), cfg.eval["n_p"], cfg.eval["n_d"], r.shape[-1]))
+
+
+def v_extra_learners(regimes, seeds: int) -> np.ndarray:
+    """Batch indices (regime-major, as in the sweep) of the regimes trained over a v range."""
+    return np.asarray([i * seeds + s for i, r in enumerate(regimes) if r.trains_v_range for s in range(seeds)], int)
+
+
 def eval_fingerprint(cfg: SuiteConfig, train_dir: Path | None = None) -> str:
     """What an evaluation file depends on: the ``eval`` settings and, for a trained group,
     its training config (so a group retrained differently in the same folder is evaluated
     again instead of reporting the old policies' grid)."""
     # (PD alone has no policy, so how policies act is not part of its fingerprint)
     meta = {"eval": cfg.eval if train_dir is not None else {k: v for k, v in cfg.eval.items() if k != "deterministic"}}
+    meta["robot"] = cfg.env["robot"]
     if train_dir is not None:
         meta["train_config_sha256"] = hashlib.sha256((train_dir / "config.yaml").read_bytes()).hexdigest()
     return json.dumps(meta, sort_keys=True)
 
 
 def load_current(path: Path, fingerprint: str):
-    """The ``returns`` of an evaluation file if it was made for ``fingerprint``, else None.
-    Files written before fingerprints existed are reused as they are."""
+    """The arrays of an evaluation file (``returns`` and, for groups, ``v_extra``, ``curves``,
+    ``curve_steps`` when made) if it was made for ``fingerprint``, else None."""
     if not path.exists():
         return None
     with np.load(path) as z:
-        if "fingerprint" not in z:
-            _say(f"{path.name}: written before evaluation fingerprints, reused as it is")
-            return z["returns"]
-        if str(z["fingerprint"]) == fingerprint:
-            return z["returns"]
+        if "fingerprint" in z and str(z["fingerprint"]) == fingerprint:
+            return {k: z[k] for k in z.files if k not in ("fingerprint", "wall_s")}
     _say(f"{path.name}: made with other eval settings or another training run, not reused")
     return None
 
 
 def _pd_alone(cfg: SuiteConfig, out: Path, assemble_only: bool = False):
+    """PD alone over the grid: ``returns`` [nP, nD, T] at ``eval.v``, ``v_extra`` [V, nP, nD, T']."""
     path = out / "eval" / "pd_alone.npz"
     fingerprint = eval_fingerprint(cfg)
-    returns = load_current(path, fingerprint)
-    if returns is None and assemble_only:
+    found = load_current(path, fingerprint)
+    if found is None and assemble_only:
         raise FileNotFoundError(f"{path}: no PD-alone grid for these eval settings (assemble only)")
-    if returns is None:
+    if found is None:
         t0 = time.perf_counter()
         p_values, d_values, cells = _cells(cfg)
-        env, params = envs_mjx.make("BallTable", dof=2, collaborator="pd")
-        e = cfg.eval
-        returns = grid_eval.pd_alone(env, params, cells[:-1], e["v"], e["trials"], e["seed"])
-        returns = returns.reshape(e["n_p"], e["n_d"], e["trials"])
-        _save_npz(
-            path, returns=returns, P=p_values, D=d_values, wall_s=time.perf_counter() - t0, fingerprint=fingerprint
-        )
-    return returns
+        env, params = envs_mjx.make("BallTable", dof=2, collaborator="pd", robot=cfg.env["robot"])
+        e, (n_p, n_d) = cfg.eval, (cfg.eval["n_p"], cfg.eval["n_d"])
+        grid = cells[:-1]
+        vx_cells, vx_speeds, vx_trials = _v_extra_cells(cfg)
+        if vx_trials == e["trials"]:  # one program for both
+            both = np.concatenate([grid, vx_cells])
+            speeds = np.concatenate([np.full(len(grid), e["v"]), vx_speeds])
+            r = grid_eval.pd_alone(env, params, both, speeds, e["trials"], e["seed"])
+            main, vx = r[: len(grid)], r[len(grid) :]
+        else:
+            main = grid_eval.pd_alone(env, params, grid, e["v"], e["trials"], e["seed"])
+            vx = grid_eval.pd_alone(env, params, vx_cells, vx_speeds, vx_trials, e["seed"])
+        found = {"returns": main.reshape(n_p, n_d, e["trials"]), "v_extra": _by_speed(cfg, vx)}
+        _save_npz(path, **found, P=p_values, D=d_values, wall_s=time.perf_counter() - t0, fingerprint=fingerprint)
+    return found
 
 
 def _work_times(out: Path, groups) -> dict:
@@ -166,19 +203,66 @@ def _work_times(out: Path, groups) -> dict:
     return times
 
 
-def _evaluate_group(cfg: SuiteConfig, exp, train_dir: Path, path: Path, assemble_only: bool = False):
-    """The group's grid returns: reused if current, else evaluated (None when ``assemble_only``)."""
+def _evaluate_group(cfg: SuiteConfig, exp, regimes, train_dir: Path, path: Path, assemble_only: bool = False):
+    """The group's evaluations (see ``load_current``): reused if current, else evaluated
+    (None when ``assemble_only``). ``returns`` [B, nP·nD + 1, T]; ``v_extra`` [B', V, nP, nD, T']
+    for the learners of the regimes trained over a v range (``v_extra_learners``);
+    ``curves`` [B, K, curve_starts]."""
     fingerprint = eval_fingerprint(cfg, train_dir)
-    returns = load_current(path, fingerprint)
-    if returns is None and not assemble_only:
-        t0 = time.perf_counter()
-        policies, env, params = final_policies(exp, train_dir)
-        e = cfg.eval
-        returns = grid_eval.evaluate_cells(
-            env, params, policies, _cells(cfg)[2], e["v"], e["trials"], e["seed"], deterministic=e["deterministic"]
+    found = load_current(path, fingerprint)
+    if found is not None or assemble_only:
+        return found
+    t0 = time.perf_counter()
+    carry, env, params, batch, static = final_carries(exp, train_dir)
+    config = ppo.net_config(static, env)
+    policies = ppo.policy_from_carry(carry, config)
+    e = cfg.eval
+    cells, det = _cells(cfg)[2], e["deterministic"]
+    idx = v_extra_learners(regimes, cfg.seeds)
+    vx_cells, vx_speeds, vx_trials = _v_extra_cells(cfg)
+    if not (len(idx) and len(vx_cells)):
+        found = {
+            "returns": grid_eval.evaluate_cells(
+                env, params, policies, cells, e["v"], e["trials"], e["seed"], deterministic=det
+            )
+        }
+    elif vx_trials == e["trials"]:  # one program: every policy at every speed (fewer compiles)
+        both = np.concatenate([cells, vx_cells])
+        speeds = np.concatenate([np.full(len(cells), e["v"]), vx_speeds])
+        r = grid_eval.evaluate_cells(env, params, policies, both, speeds, e["trials"], e["seed"], deterministic=det)
+        found = {"returns": r[:, : len(cells)], "v_extra": _by_speed(cfg, r[idx, len(cells) :])}
+    else:  # a second program for the v-range learners alone, with their own trial count
+        found = {
+            "returns": grid_eval.evaluate_cells(
+                env, params, policies, cells, e["v"], e["trials"], e["seed"], deterministic=det
+            )
+        }
+        sub = jax.tree_util.tree_map(lambda x: x[idx], policies)
+        vx = grid_eval.evaluate_cells(env, params, sub, vx_cells, vx_speeds, vx_trials, e["seed"], deterministic=det)
+        found["v_extra"] = _by_speed(cfg, vx)
+    if carry.snapshots is not None:
+        snaps = ppo.snapshot_policies(carry, config)
+        found["curves"] = curve_eval.curve_returns(env, batch.env_params, snaps, e["curve_starts"], e["curve_seed"])
+        n_updates = ppo.make_trainer(static, env).n_updates
+        found["curve_steps"] = np.asarray(
+            ppo.snapshot_steps(static["snapshot_every"], n_updates, static["num_envs"] * static["num_steps"])
         )
-        _save_npz(path, returns=returns, wall_s=time.perf_counter() - t0, fingerprint=fingerprint)
-    return returns
+    _save_npz(path, **found, wall_s=time.perf_counter() - t0, fingerprint=fingerprint)
+    return found
+
+
+def group_extras(cfg: SuiteConfig, regimes, found: dict, pd: dict) -> list[dict]:
+    """Per regime of a group, the ``regime_run`` keywords of its v_extra grids and curves."""
+    s, out, j = cfg.seeds, [], 0
+    for i, r in enumerate(regimes):
+        kw = {}
+        if r.trains_v_range and "v_extra" in found:
+            kw["v_extra"] = (list(cfg.eval["v_extra"]), found["v_extra"][j * s : (j + 1) * s], pd["v_extra"].mean(-1))
+            j += 1
+        if "curves" in found:
+            kw["curve"] = (found["curves"][i * s : (i + 1) * s], found["curve_steps"])
+        out.append(kw)
+    return out
 
 
 class _StageTimer:
@@ -210,7 +294,8 @@ def _group_results(cfg: SuiteConfig, out: Path, group: str, regimes, stage, show
     else:
         stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
     returns = stage(
-        f"eval_{group}", lambda: _evaluate_group(cfg, exp, train_dir, out / "eval" / f"{group}.npz", assemble_only)
+        f"eval_{group}",
+        lambda: _evaluate_group(cfg, exp, regimes, train_dir, out / "eval" / f"{group}.npz", assemble_only),
     )
     if returns is None:
         _say(f"eval_{group}: not finished, left out (assemble only)")
@@ -218,9 +303,10 @@ def _group_results(cfg: SuiteConfig, out: Path, group: str, regimes, stage, show
     return regimes, returns, train_dir
 
 
-def _summary(cfg: SuiteConfig, out: Path, groups, runs, devices, missing, pd_grid, this_run_s) -> dict:
+def _summary(cfg: SuiteConfig, out: Path, groups, runs, devices, missing, pd, this_run_s) -> dict:
     """The hrc.json dict (``wall_s`` still None: set when the suite call ends)."""
     p_values, d_values, _ = _cells(cfg)
+    pd_grid = pd["returns"].mean(-1)
     return {
         "experiment": cfg.experiment,
         # where the policies were trained (an assembly or resume elsewhere does not change it)
@@ -233,7 +319,13 @@ def _summary(cfg: SuiteConfig, out: Path, groups, runs, devices, missing, pd_gri
             "grid_return_mean": np.round(pd_grid, 3).tolist(),
             "trials_per_cell": cfg.eval["trials"],
             "v_rad_per_s": cfg.eval["v"],
+            "v_extra": {
+                "v": list(cfg.eval["v_extra"]),
+                "grid_return_mean": np.round(pd["v_extra"].mean(-1), 3).tolist(),
+                "trials_per_cell": int(pd["v_extra"].shape[-1]),
+            },
         },
+        "robot": cfg.env["robot"],
         # stages_s: what each stage took when it did its work; this_run_s: this call (0 = done before)
         "stages_s": _work_times(out, groups),
         "this_run_s": this_run_s,
@@ -259,10 +351,10 @@ def run_suite(
         atomic_write_json(out / "run_info.json", run_info())
     t_start = time.perf_counter()
     stage = _StageTimer()
-    pd_returns = stage("pd_alone", lambda: _pd_alone(cfg, out, assemble_only))
+    pd = stage("pd_alone", lambda: _pd_alone(cfg, out, assemble_only))
     if pd_alone_only:
         return None
-    pd_grid = pd_returns.mean(-1)
+    pd_grid = pd["returns"].mean(-1)
     p_values, d_values, _ = _cells(cfg)
     groups = by_group(suite_regimes(cfg.regimes, cfg.dofs))
     runs, curves, devices, missing = [], {}, [], []
@@ -271,18 +363,20 @@ def run_suite(
         if done is None:
             missing.append(group)
             continue
-        regimes, returns, train_dir = done
+        regimes, found, train_dir = done
         train_summary = json.loads((train_dir / "summary.json").read_text())
         devices.append(train_summary.get("device"))
-        split = split_returns(returns, len(regimes), cfg.seeds, cfg.eval["n_p"], cfg.eval["n_d"])
+        split = split_returns(found["returns"], len(regimes), cfg.seeds, cfg.eval["n_p"], cfg.eval["n_d"])
+        extras = group_extras(cfg, regimes, found, pd)
         for i, (r, (grid, alone)) in enumerate(zip(regimes, split)):
-            runs.append(regime_run(r, grid, alone, pd_grid, p_values, d_values, train_summary["runs"][i]))
+            run = regime_run(r, grid, alone, pd_grid, p_values, d_values, train_summary["runs"][i], **extras[i])
+            runs.append(run)
             curves[(r.name, r.dof)] = (train_dir / "metrics.parquet", i)
-    summary = _summary(cfg, out, groups, runs, devices, missing, pd_grid, stage.seconds)
+    summary = _summary(cfg, out, groups, runs, devices, missing, pd, stage.seconds)
     if cfg.run["plots"]:
         from jaxrl_hrc.studies.hrc import plots
 
-        stage("plots", lambda: plots.plot_suite(out / "plots", summary, pd_returns, curves))
+        stage("plots", lambda: plots.plot_suite(out / "plots", summary, pd["returns"], curves))
     summary["wall_s"] = round(time.perf_counter() - t_start, 2)
     atomic_write_json(out / "hrc.json", summary)
     _say(f"wrote {out / 'hrc.json'} ({len(runs)} runs) in {summary['wall_s']:.1f} s")

@@ -7,7 +7,9 @@
     dofs: [2, 3, 4, 5, 6]          # for none/one/good/all/bad; robot_robot, more_info: 5
     regimes: [none, one, good, all, bad, robot_robot, more_info]
     ppo: {static: {...}, hparams: {...}}     # jaxrl_hrc.algos.ppo STATIC_SCHEMA / HPARAM_SCHEMA
-    eval: {n_p: 10, n_d: 10, trials: 10, v: 1.0, seed: 0}   # §5.1 grid
+    env: {robot: fetch}            # BallTable(robot=...): "fetch" (Fetch arms) or "mocap"
+    eval: {n_p: 10, n_d: 10, trials: 10, v: 1.0, seed: 0,    # §5.1 grid
+           v_extra: [-1.5, 1.5], curve_starts: 10}           # §4.3.1 speeds, Fig. 5.4 curves
     run: {chunks: 10, max_batch_per_group: 0, plots: true}
 
 Every error is a one-line ``ConfigError`` naming the dotted key.
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from envs_mjx.ball_table.env import ROBOTS
 from jaxrl_hrc.algos import ppo
 from jaxrl_hrc.core.schema import ConfigError, Field, validate
 from jaxrl_hrc.engine.config import parse_config
@@ -35,10 +38,12 @@ TOP_SCHEMA = {
     "dofs": Field(list, list(DOFS), item_type=int, min=2, max=6),
     "regimes": Field(list, list(REGIMES), item_type=str),
     "ppo": Field(dict, {}),
+    "env": Field(dict, {}),
     "eval": Field(dict, {}),
     "run": Field(dict, {}),
 }
 PPO_SCHEMA = {"static": Field(dict, {}), "hparams": Field(dict, {})}
+ENV_SCHEMA = {"robot": Field(str, "fetch", choices=ROBOTS, doc="BallTable(robot=...) of every stage")}
 EVAL_SCHEMA = {
     "n_p": Field(int, 10, min=1, doc="P values, linspace(0.1, 1.25) (§5.1)"),
     "n_d": Field(int, 10, min=1, doc="D values, linspace(0.1, 1.1)"),
@@ -46,6 +51,12 @@ EVAL_SCHEMA = {
     "v": Field(float, 1.0, doc="goal angular speed during evaluation, rad/s"),
     "seed": Field(int, 0, min=0, doc="PRNGKey of the start positions"),
     "deterministic": Field(bool, True, doc="policies act with their mean action; false: sampled actions"),
+    "v_extra": Field(
+        list, [-1.5, 1.5], item_type=float, doc="more grid speeds (rad/s) for regimes trained over a v range"
+    ),
+    "v_extra_trials": Field(int, 0, min=0, doc="trials per cell at v_extra; 0: the same as trials"),
+    "curve_starts": Field(int, 10, min=1, doc="standard starts per point of the evaluation curves"),
+    "curve_seed": Field(int, 0, min=0, doc="PRNGKey of the curves' standard starts"),
 }
 RUN_SCHEMA = {
     "chunks": Field(int, 10, min=1, doc="checkpointed chunks per training run"),
@@ -66,6 +77,7 @@ class SuiteConfig:
     regimes: tuple
     ppo_static: dict
     ppo_hparams: dict
+    env: dict
     eval: dict
     run: dict
 
@@ -79,6 +91,7 @@ class SuiteConfig:
             "dofs": list(self.dofs),
             "regimes": list(self.regimes),
             "ppo": {"static": self.ppo_static, "hparams": self.ppo_hparams},
+            "env": self.env,
             "eval": self.eval,
             "run": self.run,
         }
@@ -115,6 +128,7 @@ def parse_suite(raw) -> SuiteConfig:
         regimes=_unique("regimes", top["regimes"], REGIMES),
         ppo_static=static,
         ppo_hparams=hparams,
+        env=validate("env", top["env"], ENV_SCHEMA),
         eval=validate("eval", top["eval"], EVAL_SCHEMA),
         run=validate("run", top["run"], RUN_SCHEMA),
     )
@@ -145,7 +159,7 @@ def group_experiment(cfg: SuiteConfig, group: str, regimes: list[Regime]):
     raw = {
         "experiment": f"{cfg.experiment}_{group}",
         "description": "regimes " + ", ".join(r.name for r in regimes),
-        "env": {"name": "BallTable", "static": dict(static_env), "params": {}},
+        "env": {"name": "BallTable", "static": dict(static_env, robot=cfg.env["robot"]), "params": {}},
         "variants": [
             {"name": "ppo", "algo": "ppo", "static": copy.deepcopy(cfg.ppo_static), "hparams": dict(cfg.ppo_hparams)}
         ],

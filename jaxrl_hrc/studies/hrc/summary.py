@@ -51,13 +51,50 @@ def _r(a, nd=3):
     return np.round(np.asarray(a, np.float64), nd).tolist()
 
 
-def regime_run(regime, grid_returns, alone_returns, pd_grid, p_values, d_values, train_run: dict) -> dict:
+def v_extra_entry(speeds, grid_returns, pd_grids) -> dict:
+    """``extra["v_extra"]``: the grid at each speed. ``grid_returns`` [S, V, nP, nD, T],
+    ``pd_grids`` [V, nP, nD] (PD alone at those speeds)."""
+    g = np.asarray(grid_returns, np.float64).mean(-1)  # [S, V, nP, nD]
+    figs = [relative_figures(g[:, k], pd_grids[k]) for k in range(len(speeds))]
+    return {
+        "v": [float(v) for v in speeds],
+        "trials_per_cell": int(np.asarray(grid_returns).shape[-1]),
+        "grid_return_mean": [_r(f["mean"]) for f in figs],
+        "return_mean": [f["mean_return"] for f in figs],
+        "seed_grid_return_mean": [_r(g[:, k].mean((1, 2))) for k in range(len(speeds))],
+        "frac_cells_improved": [f["frac_improved"] for f in figs],
+        "pd_alone_return_mean": [float(np.mean(pd_grids[k])) for k in range(len(speeds))],
+    }
+
+
+def curve_entry(returns, steps) -> dict:
+    """``extra["eval_curve"]``: evaluation during training, ``returns`` [S, K, T] at ``steps`` [K]."""
+    from jaxrl_hrc.studies.hrc.curves import curve_figures
+
+    c = curve_figures(returns, steps)
+    return {
+        "steps": c["steps"],
+        "mean": _r(c["mean"]),
+        "sem": _r(c["sem"]),
+        "seed_curves": _r(c["seed_curves"]),
+        "seed_auc": _r(c["auc"]),
+        "auc_mean": float(c["auc"].mean()),
+        "final_mean": float(c["mean"][-1]),
+        "initial_mean": float(c["mean"][0]),
+        "starts": int(np.asarray(returns).shape[-1]),
+    }
+
+
+def regime_run(
+    regime, grid_returns, alone_returns, pd_grid, p_values, d_values, train_run: dict, v_extra=None, curve=None
+) -> dict:
     """One summary run for ``regime`` (a ``Regime``).
 
     ``grid_returns`` [S, nP, nD, T] with the PD collaborator, ``alone_returns`` [S, T]
     with the human still; ``train_run``: the training sweep's summary entry of this
     regime (for ``auc_*`` and the final training return). ``final_return_*`` is the
-    mean grid return, mean and s.e. over seeds.
+    mean grid return, mean and s.e. over seeds. ``v_extra``: ``(speeds, grid_returns
+    [S, V, nP, nD, T], pd_grids [V, nP, nD])``; ``curve``: ``(returns [S, K, T], steps [K])``.
     """
     grid_seeds = np.asarray(grid_returns).mean(-1)
     fig = relative_figures(grid_seeds, pd_grid)
@@ -87,7 +124,12 @@ def regime_run(regime, grid_returns, alone_returns, pd_grid, p_values, d_values,
         "train_final_return_mean": train_run.get("final_return_mean"),
         "train_initial_return_mean": train_run.get("extra", {}).get("initial_return_mean"),
         "n_nan_flagged": train_run.get("extra", {}).get("n_nan_flagged"),
+        "train_v_range": regime.trains_v_range,
     }
+    if v_extra is not None:
+        extra["v_extra"] = v_extra_entry(*v_extra)
+    if curve is not None:
+        extra["eval_curve"] = curve_entry(*curve)
     return {
         "variant": regime.name,
         "env": "BallTable",
