@@ -19,7 +19,7 @@
 #   SKIP_BENCH=1 skips (2), SKIP_FIGURES=1 skips (3) and (4).
 # A CPU dry run with tiny sizes (the kernel in Pallas' interpreter, quick configs):
 #   GPU=cpu SEEDS=2 STEPS=40 REPEATS=1 SCALING=1,4 SCALING_STEPS=20 CASES=mc3d ALGOS=q,idrrl \
-#     FIGURES=configs/quick/idrrl_figures.yaml FIG_MODE=sequential LIMIT=900 OUT=/tmp/fb \
+#     FIGURES=configs/quick/idrrl_figures.yaml FIG_MODE=sequential LIMIT=900 OUT=runs/fused_dry \
 #     bash scripts/gpu/fused_bench.sh
 # Writes under $OUT: coverage.json, learner_step.json, demos.txt, figures/ (the collection's run
 # folders and summaries), wall.txt (seconds per part), jobs.txt, logs/.
