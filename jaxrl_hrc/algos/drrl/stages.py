@@ -87,12 +87,20 @@ def _coder(low, high, cfg: dict, tiles) -> TileCoder:
     return qlearning.coder_of(cfg, low, high, tiles if np.ndim(tiles) == 0 else list(tiles), table_size=size)
 
 
+# qlearning options a Q-learning demonstrator inherits from the config when they are set
+_DEMO_Q_OPTIONS = ("tiles_per_var", "table_layout", "dense_limit", "initial_weight_noise", "terminal_bootstrap")
+
+
 def demo_spec(cfg: dict) -> dict:
     """The demonstrations spec of a static config; Q-learning demonstrators default to the
     config's own tile coder (tilings, tiles, table size, box)."""
     spec = dict(cfg["demos"])
     if spec.get("kind", "random") != "random":
         own = {k: cfg[k] for k in ("n_tilings", "tiles_per_dim", "table_size", "low", "high")}
+        # the authors'-code options travel too, but only when set: a default-valued key in q_static
+        # would change the demonstrations' cache key of every config written before they existed
+        schema = qlearning.STATIC_SCHEMA
+        own.update({k: cfg[k] for k in _DEMO_Q_OPTIONS if k in cfg and cfg[k] != schema[k].default})
         spec["q_static"] = dict(own, **spec.get("q_static", {}))
     return spec
 

@@ -10,7 +10,8 @@ paper's figures; right, our greedy evaluation return against the episodes done.
 Command line::
 
     python -m jaxrl_hrc.studies.curran OUT.png --set paper=RUN_DIR --set authors=RUN_DIR \
-        [--title T] [--blocks 20] [--episodes N] [--json OUT.json]
+        [--title T] [--blocks 20] [--episodes N] [--json OUT.json] [--no-plot]
+    python -m jaxrl_hrc.studies.curran OUT.png --from-json OUT.json [--title T]
 """
 
 from __future__ import annotations
@@ -88,12 +89,19 @@ def plot_figure(data: dict, out_png, title: str = "") -> Path:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m jaxrl_hrc.studies.curran", description=__doc__.split("\n\n")[0])
     parser.add_argument("out_png")
-    parser.add_argument("--set", action="append", required=True, metavar="LABEL=RUN_DIR", help="a run folder")
+    parser.add_argument("--set", action="append", default=[], metavar="LABEL=RUN_DIR", help="a run folder")
+    parser.add_argument("--from-json", default=None, help="draw the numbers a --json run wrote (no run folders)")
     parser.add_argument("--title", default="")
     parser.add_argument("--blocks", type=int, default=20)
     parser.add_argument("--episodes", type=int, default=None, help="cut every run to this many episodes")
     parser.add_argument("--json", default=None, help="also write the plotted numbers here")
+    parser.add_argument("--no-plot", action="store_true", help="only the JSON (a host without matplotlib)")
     args = parser.parse_args(argv)
+    if args.from_json:
+        plot_figure(json.loads(Path(args.from_json).read_text()), args.out_png, args.title)
+        return 0
+    if not args.set:
+        parser.error("give --set LABEL=RUN_DIR (one or more) or --from-json")
     run_dirs = {}
     for item in args.set:
         label, sep, path = item.partition("=")
@@ -101,7 +109,8 @@ def main(argv=None) -> int:
             parser.error(f"--set: expected LABEL=RUN_DIR, got {item!r}")
         run_dirs[label] = path
     data = figure_data(run_dirs, args.blocks, args.episodes)
-    plot_figure(data, args.out_png, args.title)
+    if not args.no_plot:
+        plot_figure(data, args.out_png, args.title)
     if args.json:
         Path(args.json).write_text(json.dumps(data, indent=1))
     return 0

@@ -1,5 +1,5 @@
-"""Coulom swimmer: physics checks against an independent NumPy Newton–Euler solver,
-conservation/symmetry laws, analytic cases, and the env API (jit, vmap, float64)."""
+"""Coulom swimmer physics: checks against an independent NumPy Newton–Euler solver,
+conservation/symmetry laws, analytic cases and the float64 path."""
 
 import subprocess
 import sys
@@ -9,7 +9,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import envs_mjx
 from envs_mjx import swimmer
 from envs_mjx.swimmer import Swimmer, SwimmerParams, dynamics
 
@@ -242,211 +241,12 @@ def test_momentum_consistency():
     assert np.linalg.norm(np.asarray(state.pos)) > 1e-2  # G did move
 
 
-@pytest.mark.slow
-def test_env_step_jit_vs_nojit_and_vmap():
-    key = jax.random.PRNGKey(0)
-    small = Swimmer(3, n_substeps=2)  # eager (no-jit) dispatch is slow: keep it small
-    obs, state = small.reset(key, P)
-    act = jnp.array([-6.0, 4.0])  # beyond ±5: clipped
-    out_j = jax.jit(small.step)(key, state, act, P)
-    out_n = small.step(key, state, act, P)
-    for a, b in zip(jax.tree_util.tree_leaves(out_j), jax.tree_util.tree_leaves(out_n)):
-        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
-    clipped = jax.jit(small.step)(key, state, jnp.clip(act, -5, 5), P)
-    np.testing.assert_allclose(out_j[1].x, clipped[1].x)
-    env, params = envs_mjx.make("Swimmer6")
-    act = jnp.linspace(-6, 6, 5)
-    obs, state = env.reset(key, params)
-    assert obs.shape == (12,) and state.x.shape == (14,)
-    assert np.all(np.abs(obs[0::2]) <= 1) and np.all(obs[1::2] == 0)
-    # vmap over keys and over params (viscosity) equals the per-element calls
-    keys = jax.random.split(key, 3)
-    obs_b, states = jax.vmap(env.reset, (0, None))(keys, params)
-    ps = jax.tree_util.tree_map(lambda v: jnp.stack([v] * 3), params)
-    ps = ps.replace(viscosity=jnp.array([5.0, 10.0, 20.0]))
-    step_b = jax.jit(jax.vmap(env.step, (0, 0, None, 0)))
-    out_b = step_b(keys, states, act, ps)
-    step = jax.jit(env.step)
-    for i in range(3):
-        s_i = jax.tree_util.tree_map(lambda v: v[i], states)
-        p_i = jax.tree_util.tree_map(lambda v: v[i], ps)
-        o, s, r, *_ = step(keys[i], s_i, act, p_i)
-        np.testing.assert_allclose(out_b[0][i], o, rtol=1e-5, atol=1e-6)
-        np.testing.assert_allclose(out_b[2][i], r, rtol=1e-4, atol=1e-8)
-
-
-@pytest.mark.slow
-def test_solvers_step_alike_and_auto_is_gauss_on_cpu():
-    # the scalar control steps ("unrolled": all substeps as one graph, the GPU default;
-    # "scalar": one substep per loop iteration) follow the array form; with other params too
-    # (traced m, l, k, dt) and torques beyond the clip
-    rng = np.random.default_rng(5)
-    n, batch = 3, 16  # 6 links: the same code, 4x the CPU compile time
-    x0 = jnp.asarray(random_states(rng, n, batch, vel=1.0), jnp.float32)
-    states = jax.vmap(lambda x: swimmer.SwimmerState(jnp.zeros(2), x, jnp.zeros((), jnp.int32)))(x0)
-    us = jnp.asarray(rng.uniform(-6, 6, (10, batch, n - 1)), jnp.float32)
-    q = SwimmerParams(mass=1.5, length=0.8, viscosity=7.0, dt=0.03)
-    runs = {}
-    for solver in ("gauss", "unrolled", "scalar", "auto"):
-        env = Swimmer(n, obs="full", solver=solver)
-
-        def roll(s, u, env=env):
-            _, s, r, *_ = jax.vmap(env.step_env, (None, 0, 0, None))(None, s, u, q)
-            return s, (s.x, s.pos, r)
-
-        runs[solver] = [np.asarray(v) for v in jax.jit(lambda s: jax.lax.scan(roll, s, us)[1])(states)]
-    for solver in ("unrolled", "scalar"):
-        for a, b in zip(runs[solver], runs["gauss"]):
-            np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * np.abs(b).max())
-        assert np.all(np.abs(runs[solver][0][..., 2::2]) <= np.pi)  # angles wrapped
-        assert not np.array_equal(runs[solver][0], runs["gauss"][0])  # a different float graph
-    # "scalar" keeps its substeps in a loop, "unrolled" traces them out (the trade of kernels
-    # per step against compile time, docs/benchmarks.md)
-    one_state = jax.tree.map(lambda v: v[0], states)
-
-    def n_loops(solver):  # fori_loop with static bounds traces to a scan
-        jaxpr = str(jax.make_jaxpr(Swimmer(n, obs="full", solver=solver).step_env)(None, one_state, us[0, 0], q))
-        return jaxpr.count("scan[") + jaxpr.count("while[")
-
-    assert n_loops("scalar") == 1 and n_loops("unrolled") == 0
-    # "auto" compiles the gauss form on a CPU: one step is bit-equal to it
-    one = {
-        s: jax.jit(jax.vmap(Swimmer(n, obs="full", solver=s).step_env, (None, 0, 0, None)))(None, states, us[0], q)[1].x
-        for s in ("gauss", "auto")
-    }
-    np.testing.assert_array_equal(one["auto"], one["gauss"])
-    assert Swimmer(n).solver == "auto" and envs_mjx.make("Swimmer6")[0].solver == "auto"
-    with pytest.raises(ValueError, match="solver must be one of"):
-        Swimmer(n, solver="cholesky")
-
-
-@pytest.mark.slow
-def test_evaluation_form_rolls_unrolled_substeps_and_keeps_the_cpu_result(monkeypatch):
-    from envs_mjx.wrappers import AutoReset, DiscreteTorques
-    from jaxrl_hrc.algos import qlearning
-
-    assert Swimmer(3).for_evaluation().solver == "auto_scalar"
-    assert Swimmer(3, solver="unrolled").for_evaluation().solver == "scalar"
-    for solver in ("gauss", "lu", "scalar", "auto_scalar"):
-        env = Swimmer(3, solver=solver)
-        assert env.for_evaluation() is env
-    ev = Swimmer(6, obs="full", n_substeps=4).for_evaluation()
-    assert (ev.n_links, ev.obs, ev.n_substeps) == (6, "full", 4)
-    # wrappers keep themselves (and their levels) around the inner env's evaluation form
-    disc = envs_mjx.make("Swimmer3", actions="discrete", levels=(-2.0, 2.0))[0]
-    d_ev = disc.for_evaluation()
-    assert isinstance(d_ev, DiscreteTorques) and d_ev.levels == (-2.0, 2.0) and d_ev.env.solver == "auto_scalar"
-    auto = AutoReset(disc).for_evaluation()
-    assert isinstance(auto, AutoReset) and auto.env.env.solver == "auto_scalar"
-    mc = envs_mjx.make("MountainCar3D")[0]
-    assert mc.for_evaluation() is mc and AutoReset(mc).for_evaluation().env is mc
-    # "auto_scalar" traces the scalar form in a loop for the GPU and gauss for a CPU ...
-    rng = np.random.default_rng(2)
-    x0 = jnp.asarray(random_states(rng, 3, 4, vel=1.0), jnp.float32)
-    states = jax.vmap(lambda x: swimmer.SwimmerState(jnp.zeros(2), x, jnp.zeros((), jnp.int32)))(x0)
-    u = jnp.asarray(rng.uniform(-3, 3, (4, 2)), jnp.float32)
-    one = jax.tree.map(lambda v: v[0], states)
-    jaxpr = lambda s: str(jax.make_jaxpr(Swimmer(3, solver=s).step_env)(None, one, u[0], P))  # noqa: E731
-    loops = {s: jaxpr(s).count("scan[") + jaxpr(s).count("while[") for s in ("auto", "auto_scalar", "gauss")}
-    assert loops["auto_scalar"] == loops["auto"] + 1 == loops["gauss"] + 1  # gauss's fori_loop, + scalar's
-    # ... so on a CPU its steps, and a greedy evaluation through it, equal gauss's bit for bit
-    step = {
-        s: jax.jit(jax.vmap(Swimmer(3, solver=s).step_env, (None, 0, 0, None)))(None, states, u, P)[1].x
-        for s in ("gauss", "auto_scalar")
-    }
-    np.testing.assert_array_equal(step["auto_scalar"], step["gauss"])
-    cfg = qlearning.resolve_static(
-        dict(
-            n_tilings=4,
-            tiles_per_dim=4,
-            table_size=4096,
-            low=[-3.2, -4.0] * 3,
-            high=[3.2, 4.0] * 3,
-            total_steps=10,
-            steps_per_update=10,
-        )
-    )
-    coder = qlearning.make_tile_coder(cfg, Swimmer(3))
-    qf = qlearning.LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
-    w = jnp.asarray(rng.normal(size=(coder.n_features, 9)), jnp.float32)
-    env, params = envs_mjx.make("Swimmer3", actions="discrete")
-    run = jax.jit(lambda k: qlearning.evaluate(qf, env, k, w, params, 3, 30))
-    new = np.asarray(run(jax.random.PRNGKey(1)))
-    monkeypatch.setattr(Swimmer, "for_evaluation", lambda self: self)  # evaluate in the training form
-    old = np.asarray(jax.jit(lambda k: qlearning.evaluate(qf, env, k, w, params, 3, 30))(jax.random.PRNGKey(1)))
-    np.testing.assert_array_equal(new, old)
-    assert new.shape == (3,) and np.all(new != 0)
-
-
-def test_step_semantics_and_spaces():
-    env, params = envs_mjx.make("Swimmer3", actions="discrete")
-    assert params.max_steps == 1000
-    # reset: θ_i ~ U[-1, 1] (mean 0, variance 1/3), velocities and G at rest
-    obs0, st0 = jax.jit(jax.vmap(env.reset, (0, None)))(jax.random.split(jax.random.PRNGKey(9), 2000), params)
-    th0 = np.asarray(obs0[:, 0::2])
-    assert np.abs(th0).max() <= 1 and abs(th0.mean()) < 0.03 and abs(th0.var() - 1 / 3) < 0.02
-    assert np.all(np.asarray(obs0[:, 1::2]) == 0) and np.all(np.asarray(st0.pos) == 0)
-    params = params.replace(max_steps=60)
-    assert env.action_space(params) == envs_mjx.spaces.Discrete(9)
-    assert envs_mjx.make("Swimmer6", actions="discrete")[0].action_space(params).n == 243
-    cont, _ = envs_mjx.make("Swimmer", n_links=4, obs="full")
-    assert cont.action_space(params).shape == (3,) and cont.observation_space(params).shape == (10,)
-    _, state = env.reset(jax.random.PRNGKey(1), params)
-    obs, s1, r, term, trunc, _ = env.step(None, state, 8, params)  # 8 -> (+3, +3)
-    ref = jax.jit(Swimmer(3).step_env)(None, state, jnp.array([3.0, 3.0]), params)[1]
-    np.testing.assert_allclose(s1.x, ref.x)
-    assert not bool(term) and not bool(trunc) and int(s1.time) == 1
-    # reward is G's Δx; angles stay wrapped in [−π, π)
-    np.testing.assert_allclose(r, s1.pos[0] - state.pos[0])
-    step = jax.jit(env.step)
-    s, total = state, 0.0
-    for t in range(params.max_steps):
-        _, s, r, term, trunc, _ = step(None, s, t % 9, params)
-        total += float(r)
-        if t < params.max_steps - 1:
-            assert not bool(trunc)
-        assert not bool(term)
-    assert bool(trunc)
-    assert np.all(np.abs(s.x[2::2]) <= np.pi)
-    np.testing.assert_allclose(total, float(s.pos[0] - state.pos[0]), rtol=1e-3, atol=1e-4)
-    with pytest.raises(ValueError):
-        Swimmer(1)
-    with pytest.raises(ValueError):
-        envs_mjx.make("Swimmer3", actions="binary")
-
-
-def test_oscillating_gait_swims():
-    # a travelling wave of joint torques (2 Hz) propels the swimmer from rest; reversing
-    # the wave reverses the direction of travel
-    n = 3
-    env = Swimmer(n)
-    _, state = env.reset(jax.random.PRNGKey(0), P)
-    state = state.replace(x=jnp.zeros(2 * n + 2))
-
-    def run(phase):
-        def body(s, t):
-            u = 3.0 * jnp.sin(2 * jnp.pi * 2.0 * t * P.dt + phase * jnp.arange(n - 1))
-            _, s, r, *_ = env.step(None, s, u, P)
-            return s, (r, s.pos)
-
-        return jax.lax.scan(body, state, jnp.arange(500))[1]
-
-    r, pos = jax.jit(jax.vmap(run))(jnp.array([1.0, -1.0]))
-    fwd, bwd = float(r[0].sum()), float(r[1].sum())
-    assert abs(fwd) > 0.3 and abs(bwd) > 0.3 and np.sign(fwd) != np.sign(bwd)
-    np.testing.assert_allclose(r.sum(1), pos[:, -1, 0], rtol=1e-4)
-    # gait cycles are 25 control steps: the last two cover about the same distance
-    cyc = np.linalg.norm(np.diff(np.asarray(pos[:, -51::25]), axis=1), axis=-1)
-    np.testing.assert_allclose(cyc[:, 0], cyc[:, 1], rtol=0.1)
-    assert np.all(cyc > 0.01)
-
-
 FLOAT64_SCRIPT = """
 import jax, jax.numpy as jnp, numpy as np
 jax.config.update("jax_enable_x64", True)
 import envs_mjx
 from envs_mjx.swimmer import dynamics, SwimmerParams
-from tests.envs.test_swimmer import np_dynamics, random_states, kinetic_energy
+from tests.envs.test_swimmer_physics import np_dynamics, random_states, kinetic_energy
 rng = np.random.default_rng(5)
 x = random_states(rng, 6, 16); u = rng.uniform(-5, 5, (16, 5))
 for solver in ("lu", "gauss"):

@@ -1,0 +1,74 @@
+# Curran et al. 2016 as the authors' C++ ran it (GitHub curranw/Core @5fbd292), where it differs
+# from the paper's text. Every setting and its file:line: docs/results/idrrl_fidelity.md.
+experiment: curran_authors_swimmer3_fig6_quick
+description: 'CPU twin of configs/authors/curran_swimmer3_fig6.yaml: same variants, tiny budgets and demonstrations.'
+env:
+  name: Swimmer3
+  static: {actions: discrete, reward: velocity}
+  params: {max_steps: 200, init_angle: 3.14159265}
+variants:
+- name: q
+  algo: qlearning
+  static:
+    table_size: 8192
+    table_layout: shared
+    initial_weight_noise: 0.01
+    terminal_bootstrap: true
+    low: &id001 [-3.2, -8.0, -3.2, -8.0, -3.2, -8.0]
+    high: &id002 [3.2, 8.0, 3.2, 8.0, 3.2, 8.0]
+    total_steps: 800
+    steps_per_update: 400
+    n_tilings: 8
+    tiles_per_dim: 4
+    n_eval_episodes: 0
+    eval_max_steps: 50
+    max_episodes: 64
+    episode_budget: 6
+    tiles_per_var: [4, 1, 4, 1, 4, 1]
+  hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
+- name: idrrl
+  algo: idrrl
+  static:
+    table_size: 8192
+    table_layout: shared
+    initial_weight_noise: 0.01
+    terminal_bootstrap: true
+    low: *id001
+    high: *id002
+    total_steps: 800
+    steps_per_update: 400
+    n_tilings: 8
+    tiles_per_dim: 4
+    n_eval_episodes: 0
+    eval_max_steps: 50
+    max_episodes: 64
+    episode_budget: 6
+    tiles_per_var: [4, 1, 4, 1, 4, 1]
+    demos:
+      kind: good
+      source: training
+      n_states: 300
+      seed: 0
+      train_steps: 3000
+      n_learners: 1
+      min_length: 1
+      criterion: return
+      good_min_return: -1000000000.0
+      bad_return: [-1000000000.0, 100.0]
+      env_params: {max_steps: 200, init_angle: 3.14159265}
+      q_static:
+        n_tilings: 4
+        tiles_per_var: []
+    pca_scale: false
+    stage_range: box
+    diag_samples: 0
+    dims: [2, 3, 4, 5]
+    unchanged_threshold: 0.95
+    patience: 1
+    min_stage_episodes: 1
+    max_stage_episodes: 3
+    strict_threshold: true
+    reuse_shaping: -0.1
+  hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
+sweep: {seeds: 2}
+run: {chunks: 1, final_window: 5}
