@@ -6,15 +6,18 @@ Each ray is intersected with every primitive; the nearest hit gives the pixel it
 colour (top faces at full brightness, side faces at ``SIDE_SHADE``, so heights read in the
 image); a ray that hits nothing sees the floor. The camera is static, so the rays are
 compile-time constants and only the primitives' positions are traced: rendering is
-jittable and vmappable, with no gathers of scene data.
+jittable and vmappable, with no gathers of scene data. The hits of primitives that never move
+(the walls) are constants too, computed once per camera (``static_box_hits``).
 
 Image convention: column j grows with world x, row 0 is the largest world y (a map view).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -82,13 +85,26 @@ def _cylinder_hits(origin, dirs, centre, radius, z0, z1):
     return t, cap
 
 
-def render(camera: Camera, boxes, cylinders, floor_colour) -> jnp.ndarray:
+@functools.lru_cache(maxsize=64)
+def static_box_hits(camera: Camera, lo: tuple, hi: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """Hit distances [R, S] and top-face flags [R, S] of boxes that never move (``lo``, ``hi``:
+    tuples of S (x, y, z) corners), computed once per camera: the camera is fixed, so these are
+    constants of every render (the walls), and a step only casts rays at the moving primitives."""
+    with jax.ensure_compile_time_eval():
+        origin = jnp.asarray([camera.x, camera.y, camera.height], jnp.float32)
+        dirs = jnp.asarray(camera.ray_directions(), jnp.float32)
+        t, top = _box_hits(origin, dirs, jnp.asarray(lo, jnp.float32), jnp.asarray(hi, jnp.float32))
+        return np.asarray(t), np.asarray(top)
+
+
+def render(camera: Camera, boxes, cylinders, floor_colour, static_boxes=None) -> jnp.ndarray:
     """uint8[size, size, 3] image of the scene.
 
     ``boxes = (lo, hi, colour)`` with shapes [B, 3] each; ``cylinders = (centre [C, 2],
-    radius [C], z0 [C], z1 [C], colour [C, 3])``; colours are RGB in [0, 1]; lengths in
-    metres. Either group may be empty (B or C = 0). Ties go to the earlier primitive
-    (cylinders before boxes).
+    radius [C], z0 [C], z1 [C], colour [C, 3])``; ``static_boxes = (lo, hi, colour)`` as NumPy
+    arrays, boxes whose hits are precomputed (``static_box_hits``); colours are RGB in [0, 1];
+    lengths in metres. Any group may be empty. Ties go to the earlier primitive (cylinders,
+    then boxes, then static boxes).
     """
     origin = jnp.asarray([camera.x, camera.y, camera.height])
     dirs = jnp.asarray(camera.ray_directions(), origin.dtype)
@@ -101,6 +117,14 @@ def render(camera: Camera, boxes, cylinders, floor_colour) -> jnp.ndarray:
         lo, hi, colour = boxes
         t, top = _box_hits(origin, dirs, jnp.asarray(lo), jnp.asarray(hi))
         ts, tops, colours = ts + [t], tops + [top], colours + [jnp.asarray(colour)]
+    if static_boxes is not None and len(static_boxes[0]):
+        lo, hi, colour = (np.asarray(a, np.float64) for a in static_boxes)
+        t, top = static_box_hits(camera, tuple(map(tuple, lo)), tuple(map(tuple, hi)))
+        ts, tops, colours = (
+            ts + [jnp.asarray(t, origin.dtype)],
+            tops + [jnp.asarray(top)],
+            colours + [jnp.asarray(colour)],
+        )
     floor = jnp.broadcast_to(jnp.asarray(floor_colour, origin.dtype), (dirs.shape[0], 3))
     if not ts:
         rgb = floor

@@ -57,10 +57,7 @@ def render_mobile_robot(cam: Camera, task: str, pos, targets):
     half = jnp.asarray(ROBOT_SIZE[:2], dtype) / 2
     robot_lo = jnp.concatenate([xy - half, jnp.zeros((1,), dtype)])
     robot_hi = jnp.concatenate([xy + half, jnp.full((1,), ROBOT_SIZE[2], dtype)])
-    w_lo, w_hi, w_col = walls(n_dims)
-    lo = [robot_lo[None], jnp.asarray(w_lo, dtype)]
-    hi = [robot_hi[None], jnp.asarray(w_hi, dtype)]
-    colour = [np.array([ROBOT]), w_col]
+    lo, hi, colour = [robot_lo[None]], [robot_hi[None]], [np.array([ROBOT])]
     if task == "line":
         x = targets[0, 0]
         lo.append(jnp.stack([x - LINE_WIDTH / 2, jnp.zeros((), dtype), jnp.full((), LINE_TOP - WALL, dtype)])[None])
@@ -77,7 +74,7 @@ def render_mobile_robot(cam: Camera, task: str, pos, targets):
             np.array([YELLOW, RED_TARGET][:n]),
         )
     boxes = (jnp.concatenate(lo), jnp.concatenate(hi), np.concatenate(colour))
-    return render(cam, boxes, cylinders, FLOOR)
+    return render(cam, boxes, cylinders, FLOOR, static_boxes=walls(n_dims))
 
 
 def _no_cylinders(dtype):

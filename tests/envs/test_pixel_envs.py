@@ -88,6 +88,25 @@ def test_renderer_cylinder_side_and_box_shade():
     assert (0, 0, 255) in colours and (0, 0, round(0.75 * 255)) in colours and (255, 255, 255) in colours
 
 
+@pytest.mark.slow
+def test_static_walls_render_as_moving_boxes_would():
+    """The walls' precomputed hits give the image that casting rays at them in the step gives."""
+    cam = Camera(x=2.0, y=2.0, size=24)
+    lo, hi, colour = scene.walls(2)
+    none = (jnp.zeros((0, 2)), jnp.zeros((0,)), jnp.zeros((0,)), jnp.zeros((0,)), np.zeros((0, 3)))
+    car = (jnp.array([[1.0, 1.0, 0.0]]), jnp.array([[1.65, 1.2, 0.2]]), np.array([scene.ROBOT]))
+    both = (
+        jnp.concatenate([car[0], jnp.asarray(lo, jnp.float32)]),
+        jnp.concatenate([car[1], jnp.asarray(hi, jnp.float32)]),
+    )
+    traced = jax.jit(lambda a, b: render(cam, (a, b, np.concatenate([car[2], colour])), none, scene.FLOOR))(*both)
+    static = jax.jit(lambda a, b: render(cam, (a, b, car[2]), none, scene.FLOOR, static_boxes=(lo, hi, colour)))(
+        *car[:2]
+    )
+    np.testing.assert_array_equal(static, traced)
+    assert len(np.unique(np.asarray(static).reshape(-1, 3), axis=0)) >= 5  # floor, car and several walls
+
+
 def test_rewards_and_bumps_eq11(env2d):
     env, params, _, step = env2d
     key = jax.random.key(0)
