@@ -1,7 +1,8 @@
-"""Tile-coded Q-learning with many env steps fused into one GPU kernel (``backend: fused``).
+"""Tile-coded learners with many env steps fused into one GPU kernel (``backend: fused``).
 
-``mountain_car`` (the Mountain Car kernel and its public ``make_fused`` API), ``spec`` (layout,
-carry, counter-based random numbers), ``step`` (the step the kernel and its plain-JAX reference
-both run), ``swimmer`` (the n-link swimmer's step and kernels), ``trainer`` (the Trainer the
-engine runs, one launch per update).
+``program`` (the generic step: env lanes, stages, ε-greedy, TD update, IDRRL's transfer rule and
+Q-value reuse, episode log), ``launch`` (the Pallas kernel scaffold and its plain-JAX reference),
+``envs`` (Mountain Car and the swimmer as lanes; their steps in ``step`` and ``swimmer``),
+``trainer`` (the Trainers the engine runs for qlearning, DRRL and IDRRL), ``coverage`` (what the
+kernel covers), ``spec`` (counter-based RNG; the layout of ``mountain_car``'s benchmark API).
 """

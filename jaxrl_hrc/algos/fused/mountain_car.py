@@ -28,20 +28,24 @@ Choices, each tested in ``tests/algos/test_qlearning_fused.py``:
 ``make_fused(...)`` returns ``run(carry, hparams) -> carry`` (jittable) that advances
 every seed ``steps`` steps; ``init_carry`` builds the carry from per-seed keys.
 
-Configs reach this kernel's step through ``qlearning``'s ``backend: fused``
-(``fused.trainer``: one launch per update, the env params as a traced vector, a
-per-episode log written in the kernel; ``fused.swimmer`` is the swimmer's form).
+The kernel is the generic fused learner (``fused.program.block_step`` launched by
+``fused.launch``) with one stage over the observation box: ``make_fused`` only converts this
+API's ``FusedCarry`` to and from the launch's state (its per-seed episode logs are one row
+deep and dropped: this API keeps per-seed episode counts and return sums). Configs reach the
+same kernel through ``qlearning``'s ``backend: fused`` (``fused.trainer``).
 
-Modules: this one is the kernel and the public API; ``fused.spec`` the layout
-(``FusedSpec``, ``make_spec``, ``FusedCarry``), the RNG and the traffic estimate;
-``fused.step`` the step both programs run, ``init_carry`` and ``reference_run``.
+Modules: this one is the public API; ``fused.spec`` the layout (``FusedSpec``, ``make_spec``,
+``FusedCarry``), the RNG and the traffic estimate; ``fused.step`` the Mountain Car env step,
+tile indices and ``init_carry``.
 """
 
 from __future__ import annotations
 
-import jax
 import jax.numpy as jnp
 
+from jaxrl_hrc.algos.fused.envs import MountainCarLanes
+from jaxrl_hrc.algos.fused.launch import FusedState, launch_kernel, launch_reference
+from jaxrl_hrc.algos.fused.program import Lanes, Program, Stage
 from jaxrl_hrc.algos.fused.spec import (
     STREAM_EXPLORE,
     STREAM_RANDOM_ACTION,
@@ -54,71 +58,48 @@ from jaxrl_hrc.algos.fused.spec import (
     lowbias32,
     make_spec,
 )
-from jaxrl_hrc.algos.fused.step import (
-    Block,
-    active_tiles,
-    block_step,
-    env_step,
-    hparams_f32,
-    init_carry,
-    reference_run,
-)
+from jaxrl_hrc.algos.fused.step import active_tiles, env_step, hparams_f32, init_carry
 
 # the step's tile coding and env step under the names the fused-kernel tests use
 _tiles, _env_step = active_tiles, env_step
 
 
-def _n_vectors(spec: FusedSpec) -> int:
-    """Per-seed [B] vectors of a block: position, velocity (n_axes each), time, key,
-    ep_return, n_episodes, return_sum."""
-    return 2 * spec.n_axes + 5
+def program_of(spec: FusedSpec) -> Program:
+    """The generic fused learner of ``spec``: one stage, the spec's tile coder, one log row per seed."""
+    coder = spec.coder()
+    return Program(
+        MountainCarLanes(spec.n_axes), (Stage(coder, 0),), coder.n_features, spec.steps, cap=1,
+        n_seeds=spec.n_seeds, block=spec.block, num_warps=spec.num_warps,
+    )  # fmt: skip
 
 
-def _block_vectors(b) -> list:
-    """The [B] vectors of a ``Block`` or ``FusedCarry`` in kernel argument order."""
-    return list(b.position) + list(b.velocity) + [b.time, b.key, b.ep_return, b.n_episodes, b.return_sum]
+def _state(carry: FusedCarry) -> FusedState:
+    lanes = Lanes(
+        (*carry.position, *carry.velocity), carry.time, carry.key, carry.ep_return, carry.n_episodes,
+        carry.return_sum, (), carry.q, carry.tiles,
+    )  # fmt: skip
+    return FusedState(carry.weights, lanes, carry.counter)
 
 
-def _kernel(spec: FusedSpec):
-    """The Pallas kernel body: ``spec.steps`` ``block_step``s of one block of ``spec.block``
-    seeds, the table read with masked Triton loads and updated with atomic adds.
+def _carry(spec: FusedSpec, st: FusedState) -> FusedCarry:
+    b, k = st.lanes, spec.n_axes
+    return FusedCarry(
+        st.weights, b.env[:k], b.env[k:], b.time, b.q, b.tiles, b.key, b.ep_return, b.n_episodes,
+        b.return_sum, st.counter,
+    )  # fmt: skip
 
-    Refs, in order: hparams [3], counter [1], table (input, aliased to the table output),
-    q, tiles, the ``_n_vectors`` inputs; then the table, q, tiles and vector outputs.
-    """
-    from jax.experimental import pallas as pl
-    from jax.experimental.pallas import triton as pltr
 
-    B, k, n_vec = spec.block, spec.n_axes, _n_vectors(spec)
+def _runner(spec: FusedSpec, launch):
+    S = spec.n_seeds
+    envp = jnp.asarray([v for _, v in spec.env], jnp.float32)  # fused.step.ENV_FIELDS order
 
-    def kernel(*refs):
-        hp_ref, counter_ref, w_in, q_ref, tiles_ref = refs[:5]
-        vec_in = refs[5 : 5 + n_vec]
-        w_ref, q_out, tiles_out = refs[5 + n_vec : 8 + n_vec]
-        vec_out = refs[8 + n_vec :]
-        del w_in  # aliased to w_ref
-        alpha, gamma, epsilon = hp_ref[0], hp_ref[1], hp_ref[2]
-        counter0 = counter_ref[0]
-        seed = pl.program_id(0) * B + jax.lax.broadcasted_iota(jnp.int32, (B,), 0)
-        v = [r[...] for r in vec_in]
-        b = Block(tuple(v[:k]), tuple(v[k : 2 * k]), v[2 * k], q_ref[...], tiles_ref[...], *v[2 * k + 1 :])
+    def run(carry: FusedCarry, hparams) -> FusedCarry:
+        hp = jnp.stack([*hparams_f32(hparams), jnp.float32(0.0)])
+        logs = (jnp.zeros((S,), jnp.float32), jnp.zeros((S,), jnp.int32), jnp.zeros((S,), jnp.int32))
+        st, _ = launch(_state(carry), hp, envp, logs)
+        return _carry(spec, st)
 
-        def gather(idx, m):
-            return pltr.load(w_ref.at[idx], mask=m, other=0.0)
-
-        def add(idx, val):
-            pltr.atomic_add(w_ref, (idx,), val)
-
-        def body(i, b):
-            return block_step(spec, seed, b, counter0 + i.astype(jnp.uint32), gather, add, alpha, gamma, epsilon)
-
-        b = jax.lax.fori_loop(0, spec.steps, body, b)
-        q_out[...] = b.q
-        tiles_out[...] = b.tiles
-        for r, x in zip(vec_out, _block_vectors(b)):
-            r[...] = x
-
-    return kernel
+    return run
 
 
 def make_fused(spec: FusedSpec, interpret: bool = False):
@@ -126,51 +107,12 @@ def make_fused(spec: FusedSpec, interpret: bool = False):
 
     ``interpret=True`` runs the kernel in Pallas' interpreter (CPU tests).
     """
-    from jax.experimental import pallas as pl
-    from jax.experimental.pallas import triton as pltr
+    return _runner(spec, launch_kernel(program_of(spec), interpret))
 
-    S, B, T, Ap, k = spec.n_seeds, spec.block, spec.n_tilings, spec.padded_actions, spec.n_axes
-    n_vec = _n_vectors(spec)
-    kernel = _kernel(spec)
-    vec_spec = pl.BlockSpec((B,), lambda i: (i,))
 
-    def run(carry: FusedCarry, hparams) -> FusedCarry:
-        hp = jnp.stack(hparams_f32(hparams))
-        w = carry.weights.reshape(-1)
-        vecs = _block_vectors(carry)
-        full = lambda shape: pl.BlockSpec(shape, lambda i: (0,) * len(shape))
-        q_spec = pl.BlockSpec((B, Ap), lambda i: (i, 0))
-        tiles_spec = pl.BlockSpec((B, T), lambda i: (i, 0))
-        w_spec = pl.BlockSpec(w.shape, lambda i: (0,))
-        out = pl.pallas_call(
-            kernel,
-            out_shape=[
-                jax.ShapeDtypeStruct(w.shape, w.dtype),
-                jax.ShapeDtypeStruct(carry.q.shape, jnp.float32),
-                jax.ShapeDtypeStruct(carry.tiles.shape, jnp.int32),
-            ]
-            + [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in vecs],
-            grid=(S // B,),
-            in_specs=[full((3,)), full((1,)), w_spec, q_spec, tiles_spec] + [vec_spec] * n_vec,
-            out_specs=[w_spec, q_spec, tiles_spec] + [vec_spec] * n_vec,
-            input_output_aliases={2: 0},
-            compiler_params=pltr.CompilerParams(num_warps=spec.num_warps, num_stages=1),
-            interpret=interpret,
-            name="fused_qlearning",
-        )(hp, carry.counter[None], w, carry.q, carry.tiles, *vecs)
-        w, q, tiles, *v = out
-        return FusedCarry(
-            w.reshape(carry.weights.shape),
-            tuple(v[:k]),
-            tuple(v[k : 2 * k]),
-            v[2 * k],
-            q,
-            tiles,
-            *v[2 * k + 1 :],
-            counter=carry.counter + jnp.uint32(spec.steps),
-        )
-
-    return run
+def reference_run(spec: FusedSpec, carry: FusedCarry, hparams) -> FusedCarry:
+    """``spec.steps`` steps of every seed in plain JAX (the kernel's specification)."""
+    return _runner(spec, launch_reference(program_of(spec)))(carry, hparams)
 
 
 __all__ = [
