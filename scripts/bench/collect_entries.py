@@ -241,6 +241,7 @@ def _idrrl_figures_entries(load, entry) -> dict:
 
 
 def collect(raw: Path, old: dict) -> list[dict]:
+    from scripts.bench.learner_step_entries import learner_step_entries
     from scripts.bench.timing import entry as _entry
 
     def entry(src: dict, *a, **kw):  # versions and date of the machine that measured ``src``, not this one
@@ -261,57 +262,6 @@ def collect(raw: Path, old: dict) -> list[dict]:
     if ls:
         entries.update({e["name"]: e for e in learner_step_entries(ls, entry)})
     return list(entries.values())
-
-
-def learner_step_entries(ls: dict, entry) -> list[dict]:
-    """``learner_step_<env>_<algo>`` entries of a learner_step.json: the fused kernel's µs per
-    batched step (``us_per_step``) beside the XLA program's in the same run (``peer_us_per_step``);
-    ``steps_per_s`` is agent-steps/s (seeds x steps per second), so the table's ratio is
-    fused / XLA throughput."""
-    algo_tag = {"qlearning": "q", "drrl": "drrl", "idrrl": "idrrl"}
-    rows = [r for r in ls["results"] if "us_per_step" in r and "num_warps" not in r]
-    checks = {c["case"]: c for c in ls.get("fused_check", [])}
-    out = []
-    for r in rows:
-        if r["backend"] != "fused":
-            continue
-        peer = next((p for p in rows if p["backend"] == "xla" and p["case"] == r["case"]), None)
-        name = f"learner_step_{r['env']}_{algo_tag.get(r['algo'], r['algo'])}"
-        c = checks.get(r["case"])
-        check = (
-            f"; kernel vs its reference on the card ({c['seeds']} seeds x {c['steps']} steps): episodes, "
-            f"times and tiles equal {c['n_episodes_equal'] and c['time_equal'] and c['tiles_equal']}, "
-            f"max |weight difference| {c['max_abs_weight_diff']:.2g} of max |weight| {c['max_abs_weight']:.2g}"
-            if c and "max_abs_weight_diff" in c
-            else ""
-        )
-        ret = (
-            f"; mean training return of the episodes of the timed run: fused {r['mean_episode_return']:.4g}, "
-            f"xla {peer['mean_episode_return']:.4g} (different random streams; one run of each)"
-            if peer
-            else ""
-        )
-        out.append(
-            dict(
-                entry(
-                    ls,
-                    name,
-                    r["seeds"],
-                    r["seeds"] * 1e6 / r["us_per_step"],
-                    r["compile_plus_first_s"],
-                    notes=f"{r['env']} {r['algo']} (configs' {r['variant']} variant), {r['steps']} steps per launch, "
-                    f"median of {len(r['us_per_step_each'])} timed calls, evaluations off; peer: backend xla "
-                    f"in the same process{ret}{check}; raw/learner_step.json",
-                    peer="backend xla (lax.scan)" if peer else None,
-                    peer_steps_per_s=peer and r["seeds"] * 1e6 / peer["us_per_step"],
-                    us_per_step=r["us_per_step"],
-                    peer_us_per_step=peer and peer["us_per_step"],
-                ),
-                device=ls["device"],
-                date=ls.get("date"),
-            )
-        )
-    return out
 
 
 def table(entries) -> str:

@@ -1,0 +1,82 @@
+"""``learner_step_<env>_<algo>`` entries of ``docs/results/benchmarks.json`` from a
+``scripts/bench/learner_step.py`` raw file (``collect_entries.collect`` calls it).
+
+Each entry is the fused kernel's µs per batched learner step (``us_per_step``) beside the XLA
+program's in the same run (``peer_us_per_step``); ``steps_per_s`` is agent-steps/s (seeds ×
+steps per second), so the table's ratio is fused / XLA throughput. IDRRL is timed from its
+first stage and from its last (every frozen stage read): the entry is the last stage (the
+heavier one, where a long run spends most of its steps), the first stage's numbers are in
+``us_per_step_first_stage`` / ``peer_us_per_step_first_stage``.
+"""
+
+from __future__ import annotations
+
+ALGO_TAG = {"qlearning": "q", "drrl": "drrl", "idrrl": "idrrl"}
+
+
+def _key(r: dict) -> tuple:
+    return (r.get("case"), r.get("algo"), r.get("stage", "first"))
+
+
+def _check_note(c: dict | None) -> str:
+    if not c or "max_abs_weight_diff" not in c:
+        return ""
+    same = c["n_episodes_equal"] and c["time_equal"] and c["tiles_equal"]
+    return (
+        f"; Q-learning kernel vs its reference on the card ({c['seeds']} seeds x {c['steps']} steps): episodes, "
+        f"times and tiles equal {same}, max |weight difference| {c['max_abs_weight_diff']:.2g} of max |weight| "
+        f"{c['max_abs_weight']:.2g}"
+    )
+
+
+def _notes(r: dict, peer: dict | None, first: tuple, check: str) -> str:
+    compile_note = f", compile {r['compile_s']} s (xla {peer['compile_s']} s)" if peer and "compile_s" in r else ""
+    ret = (
+        f"; mean training return of the episodes of the timed run: fused {r['mean_episode_return']:.4g}, "
+        f"xla {peer['mean_episode_return']:.4g} (different random streams; one run of each)"
+        if peer
+        else ""
+    )
+    stage = (
+        f"; every learner in its last stage (from the first stage: fused {first[0]} µs, xla {first[1]} µs)"
+        if r.get("stage") == "last"
+        else ""
+    )
+    return (
+        f"{r['env']} {r['algo']} (configs' {r['variant']} variant), {r['steps']} steps per launch, median of "
+        f"{len(r['us_per_step_each'])} timed calls, evaluations off{compile_note}{stage}; peer: backend xla in the "
+        f"same process{ret}{check}; raw/learner_step.json"
+    )
+
+
+def learner_step_entries(ls: dict, entry) -> list[dict]:
+    """The entries of raw file ``ls``; ``entry`` is ``collect_entries``' entry builder."""
+    rows = [r for r in ls["results"] if "us_per_step" in r and "num_warps" not in r]
+    xla = {_key(r): r for r in rows if r["backend"] == "xla"}
+    fused = {_key(r): r for r in rows if r["backend"] == "fused"}
+    checks = {c["case"]: c for c in ls.get("fused_check", [])}
+    out = []
+    for key, r in fused.items():
+        case, algo, stage = key
+        if stage == "first" and (case, algo, "last") in fused:
+            continue  # the last-stage row stands for IDRRL
+        peer = xla.get(key)
+        f0, x0 = fused.get((case, algo, "first"), {}), xla.get((case, algo, "first"), {})
+        first = (f0.get("us_per_step"), x0.get("us_per_step"))
+        check = _check_note(checks.get(case)) if algo == "qlearning" else ""
+        e = entry(
+            ls,
+            f"learner_step_{r['env']}_{ALGO_TAG.get(algo, algo)}",
+            r["seeds"],
+            r["seeds"] * 1e6 / r["us_per_step"],
+            r.get("compile_s", r.get("compile_plus_first_s")),
+            notes=_notes(r, peer, first, check),
+            peer="backend xla (lax.scan)" if peer else None,
+            peer_steps_per_s=peer and r["seeds"] * 1e6 / peer["us_per_step"],
+            us_per_step=r["us_per_step"],
+            peer_us_per_step=peer and peer["us_per_step"],
+        )
+        if stage == "last":
+            e.update(us_per_step_first_stage=first[0], peer_us_per_step_first_stage=first[1])
+        out.append(dict(e, device=ls["device"], date=ls.get("date")))
+    return out
