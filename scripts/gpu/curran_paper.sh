@@ -102,6 +102,8 @@ for spec in $SPECS; do
   [ -n "$sets" ] && JAX_PLATFORMS=cpu python3 -m jaxrl_hrc.studies.curran $OUT/figures/$fig.png $sets \
     --title "Curran et al. 2016 $fig" --json $OUT/figures/$fig.json ${FIG_OPTS:---no-plot} >> $OUT/figures/log.txt 2>&1
 done
+# the summary (docs/results/idrrl_paper.json's format) of every run with tables
+JAX_PLATFORMS=cpu python3 -m jaxrl_hrc.studies.curran.report $OUT > $OUT/idrrl_paper.json 2> $OUT/report.log
 # what each run reached (finished: summary.json; stopped: prefix.json)
 for dir in $dirs; do
   if [ -f "$dir/summary.json" ]; then echo "$dir finished"; elif [ -f "$dir/prefix.json" ]; then echo "$dir prefix $(cat $dir/prefix.json)"; else echo "$dir nothing"; fi

@@ -7,7 +7,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from jaxrl_hrc.studies.curran import blocks, figures
+from jaxrl_hrc.studies.curran import blocks, figures, report
 
 
 def test_authors_blocks_edge_cases():
@@ -31,6 +31,7 @@ def _cols(counts, variant="q"):
     n = len(v)
     return {
         "variant": np.asarray(v, object),
+        "env": np.asarray(["MountainCar3D"] * n, object),
         "seed": np.asarray(s),
         "point": np.zeros(n, int),
         "episode": np.asarray(e),
@@ -77,3 +78,19 @@ def test_figure_from_run_folders(run_dir, tmp_path):
     assert figures.main([str(again), "--from-json", str(js)]) == 0 and again.stat().st_size > 1000
     with pytest.raises(SystemExit):
         figures.main([str(png), "--set", "no-equals-sign"])
+
+
+def test_report_entry_of_a_stopped_run(run_dir, tmp_path):
+    tree = tmp_path / "out" / "authors" / "mc3d_fig2" / "q"
+    tree.mkdir(parents=True)
+    for name in ("metrics.parquet", "eval.parquet"):
+        (tree / name).write_bytes((run_dir / name).read_bytes())
+    (tree / "prefix.json").write_text(json.dumps({"q": {"updates_done": 3, "n_updates": 10}}))
+    out = report.collect(tmp_path / "out")
+    (entry,) = out["runs"]
+    assert entry["variant"] == "q" and entry["n_seeds"] == 2
+    assert entry["extra"]["config_set"] == "authors" and entry["extra"]["figure"] == "mc3d_fig2"
+    assert entry["extra"]["finished"] is False and entry["extra"]["updates_done"] == 3
+    np.testing.assert_allclose(entry["final_return_mean"], 3.5)  # the last evaluation's mean over seeds
+    np.testing.assert_allclose(entry["auc_mean"], np.mean([19.5, 20.5]))  # seed s returns s + e, 40 episodes
+    assert entry["extra"]["episodes_min"] == 40 and len(entry["extra"]["block_mean"]) == 20

@@ -26,7 +26,7 @@ from jaxrl_hrc.engine.store.results import read_parquet
 from jaxrl_hrc.studies.curran.blocks import eval_by_episode, run_blocks
 
 
-def _columns(path: Path) -> dict:
+def read_columns(path: Path) -> dict:
     table = read_parquet(path)
     return {name: np.asarray(table.column(name).to_pylist()) for name in table.column_names}
 
@@ -36,10 +36,10 @@ def figure_data(run_dirs: dict, n_blocks: int = 20, n_episodes: int | None = Non
     out = {}
     for label, run_dir in run_dirs.items():
         run_dir = Path(run_dir)
-        cols = _columns(run_dir / "metrics.parquet")
+        cols = read_columns(run_dir / "metrics.parquet")
         data = run_blocks(cols, n_blocks, n_episodes)
         if (run_dir / "eval.parquet").exists():
-            for variant, ev in eval_by_episode(cols, _columns(run_dir / "eval.parquet")).items():
+            for variant, ev in eval_by_episode(cols, read_columns(run_dir / "eval.parquet")).items():
                 if variant in data:
                     data[variant]["eval"] = ev
         out[label] = data
