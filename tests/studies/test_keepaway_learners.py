@@ -63,7 +63,7 @@ def test_vqql_updates_the_cell_of_the_nearest_standardised_centroid():
     mean, std = jnp.full((N, 13), 5.0), jnp.full((N, 13), 2.0)
     lp = {"centroids": cent, "mean": mean, "std": std, "q": jnp.zeros((N, 8, A))}
     s = mean[1] + std[1] * cent[1, 5] + 0.01  # next to centroid 5 of keeper 1
-    lp = ln.learn(lp, 1, s, 2, 2.0, s, True, True)
+    lp = jax.jit(ln.learn)(lp, 1, s, 2, 2.0, s, True, True)
     q = np.asarray(lp["q"])
     assert q[1, 5, 2] == pytest.approx(0.25) and np.count_nonzero(q) == 1
 
@@ -81,8 +81,8 @@ def test_srl2_learner_uses_one_leaf_per_action():
     q0 = np.array([[1.0, 2.0, 3.0], [10.0, 20.0, 0.0]], np.float32)
     lp = {"lo": jnp.asarray(lo), "hi": jnp.asarray(hi), "q": jnp.asarray(np.stack([q0] * N))}
     s = jnp.zeros(13).at[0].set(1.5)  # action 0: leaf 1; action 1: leaf 0; action 2: leaf 0
-    assert int(ln.act(lp, 0, jax.random.PRNGKey(0), s, 0, 0.0)) == 0  # Q = (10, 2, 3)
-    lp2 = ln.learn(lp, 0, s, 1, 4.0, s, True, True)  # Q(s, 1) = 2 + 0.5 (4 - 2) = 3
+    assert int(jax.jit(ln.act)(lp, 0, jax.random.PRNGKey(0), s, 0, 0.0)) == 0  # Q = (10, 2, 3)
+    lp2 = jax.jit(ln.learn)(lp, 0, s, 1, 4.0, s, True, True)  # Q(s, 1) = 2 + 0.5 (4 - 2) = 3
     assert float(lp2["q"][0, 0, 1]) == pytest.approx(3.0) and float(lp2["q"][0, 1, 1]) == 20.0
 
 
@@ -105,8 +105,9 @@ def test_finish_gives_every_keeper_that_decided_its_terminal_reward():
 def test_recorder_stores_masked_tuples_until_full():
     ln = learners.recorder(N)
     buf = learners.recorder_init(N, 13, 2)
+    learn = jax.jit(ln.learn)
     for i in range(4):
-        buf = ln.learn(buf, 1, _obs(i), i % 3, float(i), _obs(i + 10), i == 3, i != 1)
+        buf = learn(buf, 1, _obs(i), i % 3, float(i), _obs(i + 10), i == 3, i != 1)
     got = learners.tuples_of({k: v[None] for k, v in buf.items()}, 0, 1)
     assert int(buf["n"][1]) == 2 and int(buf["n"][0]) == 0
     np.testing.assert_allclose(got["r"], [0.0, 2.0])  # tuple 1 masked, tuple 3 past capacity
@@ -117,7 +118,7 @@ def test_evolution_keeps_the_elite_and_never_picks_a_zero_fitness_parent():
     pop = jnp.arange(6.0)[:, None] * jnp.ones((6, 4))
     fit = jnp.array([0.0, 0.0, 5.0, 1.0, 0.0, 0.0])
     hp = {"sigma_soft": 0.0, "sigma_strong": 0.0, "p_strong": 0.0}
-    new = np.asarray(evolve.proportional(jax.random.PRNGKey(0), pop, fit, 1, hp))
+    new = np.asarray(jax.jit(evolve.proportional, static_argnums=3)(jax.random.PRNGKey(0), pop, fit, 1, hp))
     assert new[0, 0] == 2.0 and set(new[1:, 0].tolist()) <= {2.0, 3.0}
     games = evolve.to_games(jnp.arange(2 * 3 * 4 * 5.0).reshape(2, 3, 4, 5))  # [R, N, I, P]
     assert games.shape == (8, 3, 5) and float(games[5, 2, 0]) == float(((1 * 3 + 2) * 4 + 1) * 5)
@@ -145,7 +146,7 @@ def test_network_learner_sums_rewards_and_uses_a_14_8_3_network():
         ({"evolution": {"population": 10, "n_elite": 10}}, "evolution.n_elite"),
         ({"curve_points": 3, "final_points": 4}, "final_points"),
         ({"srl2": {"n_classes": 1}}, "srl2.n_classes"),
-        ({"hparams": {"epsilon": 0.1}}, "hparams.epsilon"),
+        ({"td": {"epsilon": 0.1}}, "td.epsilon"),
         ({"evolution": {"selection": "tournament"}}, "evolution.selection"),
     ],
 )
@@ -156,7 +157,7 @@ def test_config_errors_name_the_key(raw, key):
 
 def test_config_defaults_are_section_7s():
     cfg = config.parse({"kind": "keepaway"})
-    assert cfg["hparams"] == {"alpha": 0.125, "gamma": 1.0, "anneal": 1e-4}
+    assert cfg["td"] == {"alpha": 0.125, "gamma": 1.0, "anneal": 1e-4}
     assert cfg["vqql"]["n_centroids"] == 64 and cfg["srl2"]["n_classes"] == 88 and cfg["runs"] == 10
     assert (cfg["evolution"]["population"], cfg["evolution"]["episodes"], cfg["evolution"]["hidden"]) == (100, 5, 8)
 

@@ -8,7 +8,7 @@
     variants: [random, always_hold, hand_coded, cmac, vqql, srl2_m5, srl2_j48, evolution]
     hours: 50.0                  # simulated play per run of the TD methods and benchmarks
     games_per_run: 1             # games feeding each run's three learners at once (§7: one)
-    hparams: {alpha: 0.125, gamma: 1.0, anneal: 0.0001}        # §7.1
+    td: {alpha: 0.125, gamma: 1.0, anneal: 0.0001}             # §7.1, the value-based methods
     cmac: {n_tilings: 32, tiles_center: 6, tiles_dist: 11, tiles_angle: 18}   # §7.3, Table 5
     explore: {hours: 0.5, capacity: 20000}      # random play for VQQL and 2SRL
     vqql: {n_centroids: 64}                     # §7.2
@@ -41,7 +41,7 @@ TOP = {
         int, 1, min=1, max=4096, doc="parallel games feeding each run's learners (1: §7's single game)"
     ),
     "plots": Field(bool, True),
-    "hparams": Field(dict, {}),
+    "td": Field(dict, {}, doc="alpha, gamma, anneal of the value-based methods (§7.1)"),
     "cmac": Field(dict, {}),
     "explore": Field(dict, {}),
     "vqql": Field(dict, {}),
@@ -49,7 +49,7 @@ TOP = {
     "evolution": Field(dict, {}),
 }
 SECTIONS = {
-    "hparams": {
+    "td": {
         "alpha": Field(float, 0.125, min=0.0, doc="step size α (§7.1)"),
         "gamma": Field(float, 1.0, min=0.0, max=1.0, doc="discount γ (§7.1)"),
         "anneal": Field(float, 1e-4, min=0.0, max=1.0, doc="greedy probability gained per episode (§7.1)"),

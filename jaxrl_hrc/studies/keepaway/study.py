@@ -50,7 +50,7 @@ def _stack(tree, runs: int):
 
 def build_variants(env, params, cfg, key, say):
     """[(name, learner, lps, episodes already played, hours already played, prefix curve)]."""
-    runs, hp = cfg["runs"], cfg["hparams"]
+    runs, hp = cfg["runs"], cfg["td"]
     a, g, an = hp["alpha"], hp["gamma"], hp["anneal"]
     n_act = env.n_keepers
     names = [v for v in cfg["variants"] if v != "evolution"]
@@ -110,9 +110,10 @@ def curve(dsum, cnt, hours_per_point: float, offset_h: float, pre=None):
 
 
 def summarize_runs(name: str, env_name: str, hours, dur, dsum, cnt, final_points: int, extra=None) -> dict:
-    """One summary entry: final = episode-weighted mean over the last ``final_points`` points."""
+    """One summary entry: final = episode-weighted mean over the last ``final_points`` points,
+    initial = the first point, auc = the mean of a run's points."""
     fin = dsum[:, -final_points:].sum(1) / np.maximum(cnt[:, -final_points:].sum(1), 1)
-    ini = dsum[:, :final_points].sum(1) / np.maximum(cnt[:, :final_points].sum(1), 1)
+    ini = dsum[:, 0] / np.maximum(cnt[:, 0], 1)  # the first curve point: where a curve starts
     auc = np.nanmean(dur, axis=1)
     sem = lambda x: float(np.std(x, ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
     return {
