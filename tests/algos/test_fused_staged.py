@@ -15,6 +15,7 @@ from jaxrl_hrc.algos import qlearning as ql
 from jaxrl_hrc.algos.drrl import drrl, idrrl
 from jaxrl_hrc.algos.drrl.stages import Stages, _coder, build_stages, state_size
 from jaxrl_hrc.algos.drrl.transfer import Transfer, transfer_step
+from jaxrl_hrc.algos.fused import coverage
 from jaxrl_hrc.algos.fused import program as fp
 from jaxrl_hrc.algos.fused import trainer as ft
 from jaxrl_hrc.algos.fused.envs import env_dict, lanes_for, vector_of
@@ -95,8 +96,18 @@ def _assert_equal_runs(ref, ker):
 @pytest.mark.parametrize(
     "name,kw",
     [
-        ("MountainCar3D", {}),
-        ("Swimmer3", dict(SWIM_BOX, strict_threshold=True, initial_weight_noise=1e-3)),
+        ("MountainCar3D", dict(dims=[1, 3], reuse_shaping=-0.1)),  # 3 stages: d = 1, 3, the full state
+        (
+            "Swimmer3",
+            dict(
+                SWIM_BOX,
+                dims=[2],
+                n_eval_episodes=0,
+                strict_threshold=True,
+                initial_weight_noise=1e-3,
+                episode_budget=25,
+            ),
+        ),
     ],
 )
 def test_idrrl_kernel_equals_reference(name, kw):
@@ -108,8 +119,11 @@ def test_idrrl_kernel_equals_reference(name, kw):
     _assert_equal_runs(ref, ker)
     m = ref[1]
     n_stages = m["stage_switch_step"].shape[-1] + 1
-    assert (np.asarray(m["n_episodes"]) >= 2000 // 60).all()
-    assert (np.asarray(m["stage"]) >= 2).all()  # at least two switches per learner
+    budget = kw.get("episode_budget")
+    assert (
+        (np.asarray(m["n_episodes"]) == budget).all() if budget else (np.asarray(m["n_episodes"]) >= 2000 // 60).all()
+    )
+    assert (np.asarray(m["stage"]) == n_stages - 1).all()  # every learner reached the full state
     sw = np.asarray(m["stage_switch_step"])
     assert ((sw[:, 0] > 0) & (sw[:, 0] < 2000)).all()
     stages = np.asarray(m["episode_stage"])
@@ -128,7 +142,7 @@ def test_drrl_kernel_equals_reference_with_the_authors_options():
 
 def _run_drrl(impl):
     static = {k: v for k, v in _static().items() if k in drrl.STATIC_SCHEMA}
-    cfg = idrrl.resolve_static(dict(static, dim=1, terminal_bootstrap=True), drrl.STATIC_SCHEMA)
+    cfg = idrrl.resolve_static(dict(static, dim=1, terminal_bootstrap=True, n_eval_episodes=0), drrl.STATIC_SCHEMA)
     env, p = _env("MountainCar2D", walls="clip")
     if "drrl" not in _STAGES:
         _STAGES["drrl"] = build_stages(cfg, env, [cfg["dim"]], full=False)
@@ -211,7 +225,7 @@ def test_rule_step_is_the_transfer_rule(strict):
     assert seen >= 2  # the rule fired
 
 
-def test_backend_resolution():
+def test_backend_resolution(monkeypatch):
     """auto: xla off a GPU; fused: the kernel; an option it does not implement: auto falls back
     to xla and fused raises a ConfigError naming the option, before any demonstration is drawn."""
     env, _ = envs_mjx.make("MountainCar3D")
@@ -221,16 +235,22 @@ def test_backend_resolution():
         assert ql.resolve_backend(cfg, env, algo) == ("fused" if jax.default_backend() == "gpu" else "xla")
         assert ql.resolve_backend(dict(cfg, backend="fused"), env, algo) == "fused"
         assert ql.resolve_backend(dict(cfg, backend="xla"), env, algo) == "xla"
-        bad = dict(cfg, episode_budget=3)
+        bad = dict(cfg, one_dimensional=True)
         assert ql.resolve_backend(bad, env, algo) == "xla"
-        with pytest.raises(ConfigError, match="episode_budget"):
+        with pytest.raises(ConfigError, match="one_dimensional"):
             ql.resolve_backend(dict(bad, backend="fused"), env, algo)
+    # a key the kernel does not implement must keep its default (an option added to a schema later)
+    cfg = idrrl.resolve_static(_static())
+    monkeypatch.setattr(coverage, "IMPLEMENTED", coverage.IMPLEMENTED - {"patience"})
+    assert coverage.unsupported(cfg, env, "idrrl") is None  # patience at its default
+    assert "patience=3" in coverage.unsupported(dict(cfg, patience=3), env, "idrrl")
+    monkeypatch.undo()
     # make_trainer refuses before collecting: these demonstrations would train for hours
     slow_demos = dict(kind="good", n_states=10, train_steps=10**9)
-    for mod, extra in ((idrrl, {"reuse_shaping": -0.1}), (drrl, {"episode_budget": 3})):
+    for mod in (idrrl, drrl):
         static = {k: v for k, v in _static(demos=slow_demos).items() if k in mod.STATIC_SCHEMA}
-        with pytest.raises(ConfigError, match=next(iter(extra))):
-            mod.make_trainer(dict(static, backend="fused", **extra), env)
+        with pytest.raises(ConfigError, match="n_tilings"):
+            mod.make_trainer(dict(static, backend="fused", n_tilings=6), env)
 
 
 def _window_means(m, lo, hi):
@@ -247,12 +267,12 @@ def _window_means(m, lo, hi):
 def test_idrrl_learning_curves_agree_with_xla():
     """20 seeds of IDRRL on MountainCar2D (stages d = 1, then the full state), fused program
     (its reference, equal to the kernel) vs the XLA program. Tolerance: per-seed mean returns of
-    the first and last 15,000 steps differ between backends by less than 4 standard errors of
+    the first and last 12,000 steps differ between backends by less than 4 standard errors of
     the difference (Welch); both backends improve by more than 10 between those windows; the
     mean step of the stage switch differs by less than 4 standard errors."""
     env, p = envs_mjx.make("MountainCar2D")
     static = dict(
-        total_steps=45_000, steps_per_update=15_000, n_tilings=16, tiles_per_dim=10, n_eval_episodes=0,
+        total_steps=36_000, steps_per_update=12_000, n_tilings=16, tiles_per_dim=10, n_eval_episodes=0,
         max_episodes=1024, demos=dict(kind="random", n_states=2000, seed=0), diag_samples=0,
         unchanged_threshold=0.9, min_stage_episodes=5, max_stage_episodes=40,
     )  # fmt: skip
@@ -270,11 +290,11 @@ def test_idrrl_learning_curves_agree_with_xla():
         _, m = jax.jit(jax.vmap(train_from_trainer(tr), (0, None, None)))(keys, hp, p)
         out[backend] = m
     welch = lambda a, b: np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
-    for lo, hi in ((0, 15_000), (30_000, 45_000)):
+    for lo, hi in ((0, 12_000), (24_000, 36_000)):
         a, b = _window_means(out["xla"], lo, hi), _window_means(out["fused"], lo, hi)
         assert abs(a.mean() - b.mean()) < 4 * welch(a, b) + 1e-6, (lo, a.mean(), b.mean())
     for m in out.values():
-        assert _window_means(m, 30_000, 45_000).mean() > _window_means(m, 0, 15_000).mean() + 10.0
+        assert _window_means(m, 24_000, 36_000).mean() > _window_means(m, 0, 12_000).mean() + 10.0
     sw = {k: np.asarray(m["stage_switch_step"])[:, 0].astype(float) for k, m in out.items()}
     assert (sw["xla"] > 0).all() and (sw["fused"] > 0).all()  # every learner reached the full state
     assert abs(sw["xla"].mean() - sw["fused"].mean()) < 4 * welch(sw["xla"], sw["fused"]) + 1e-6

@@ -35,6 +35,8 @@ IMPLEMENTED = frozenset(
         "terminal_bootstrap",
         "initial_weight_noise",
         "strict_threshold",
+        "episode_budget",
+        "reuse_shaping",
         "stage_range",
         # DRRL / IDRRL: the host-side stages (demonstrations, PCA, ranges, diagnostics) ...
         "demos",

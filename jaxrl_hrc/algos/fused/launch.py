@@ -51,7 +51,7 @@ def _kernel_body(prog: Program):
         seed = pl.program_id(0) * B + jax.lax.broadcasted_iota(jnp.int32, (B,), 0)
         mem = Memory(
             gather=lambda idx, m: pltr.load(w_ref.at[idx], mask=m, other=0.0),
-            add=lambda idx, v: pltr.atomic_add(w_ref, (idx,), v),
+            add=lambda idx, v, m: pltr.atomic_add(w_ref, (idx,), v, mask=m),
             put=lambda i, idx, v, m: pltr.store(log_refs[i].at[idx], v, mask=m),
         )
         b = lanes_of(prog, [r[...] for r in vec_in], q_in[...], tiles_in[...])
@@ -116,8 +116,9 @@ def launch_reference(prog: Program):
             w, b, logs = c
             box = [w, list(logs)]
 
-            def add(idx, v):
-                box[0] = box[0].at[idx].add(v)
+            def add(idx, v, m):
+                idx = idx if m is None else jnp.where(m, idx, box[0].shape[0])
+                box[0] = box[0].at[idx].add(v, mode="drop")
 
             def put(j, idx, v, m):
                 box[1][j] = box[1][j].at[jnp.where(m, idx, box[1][j].shape[0])].set(v, mode="drop")

@@ -58,6 +58,8 @@ class Program:
     staged: bool = False
     rule: tuple = (1.0, 1, 1, 0, False)
     terminal_bootstrap: bool = False
+    budget: int = 0  # qlearning's episode_budget: a seed stops after this many episodes (0: never)
+    shaping: float = 0.0  # idrrl's reuse_shaping (0: off)
     mean: tuple = ()  # the PCA's μ and σ (n floats each) where a stage projects
     scale: tuple = ()
     n_seeds: int = 1
@@ -99,7 +101,7 @@ class Lanes(NamedTuple):
     ep_return: jax.Array
     n_episodes: jax.Array
     return_sum: jax.Array
-    rule: tuple  # N_RULE int32 vectors when staged, else ()
+    rule: tuple  # N_RULE int32 vectors when staged (+ the frozen stages' majority action with shaping), else ()
     q: jax.Array
     tiles: jax.Array
 
@@ -108,7 +110,7 @@ class Lanes(NamedTuple):
 
 
 def n_vectors(prog: Program) -> int:
-    return prog.env.n_state + 5 + (N_RULE if prog.staged else 0)
+    return prog.env.n_state + 5 + (N_RULE + bool(prog.shaping) if prog.staged else 0)
 
 
 def lanes_of(prog: Program, v, q, tiles) -> Lanes:
@@ -118,7 +120,8 @@ def lanes_of(prog: Program, v, q, tiles) -> Lanes:
 
 
 class Memory(NamedTuple):
-    """The table and the logs: ``gather(idx, mask)``, ``add(idx, values)``, ``put(i, idx, values, mask)``."""
+    """The table and the logs: ``gather(idx, mask)``, ``add(idx, values, mask)`` (mask None: all),
+    ``put(i, idx, values, mask)``."""
 
     gather: Any
     add: Any
@@ -156,8 +159,10 @@ def row_index(prog: Program, seed, rows):
 
 def staged_values(prog: Program, seed, rows, stage, shift, gather, only=None):
     """Q(s, ·) [B, A_pad]: Σ_{k<stage} (Q_k + shift) + Q_stage (one stage: Q_0); the rows of
-    stages after ``stage`` (and of the seeds outside ``only``) are not read."""
-    total = None
+    stages after ``stage`` (and of the seeds outside ``only``) are not read. Also the frozen
+    stages' majority greedy action (``idrrl.majority_action``: each k < stage votes for its
+    first-index argmax, ties to the lowest action) where ``prog.shaping``, else None."""
+    total, votes = None, None
     for k, r in enumerate(rows):
         idx, m = row_index(prog, seed, r)
         if prog.n_stages > 1:
@@ -165,10 +170,18 @@ def staged_values(prog: Program, seed, rows, stage, shift, gather, only=None):
         if only is not None:
             m = m & only[:, None, None]
         qk = jnp.sum(gather(idx, m), axis=1)
+        if prog.shaping and k < prog.n_stages - 1:  # the last stage is never frozen
+            valid = m[:, 0, :]
+            a_iota = jax.lax.broadcasted_iota(jnp.int32, qk.shape, 1)
+            vote = ((a_iota == first_argmax(qk, valid)[:, None]) & (k < stage)[:, None]).astype(jnp.int32)
+            votes = vote if votes is None else votes + vote
         if prog.n_stages > 1:
             qk = jnp.where((k < stage)[:, None], qk + shift, qk)
         total = qk if total is None else total + qk
-    return total
+    if votes is None:
+        return total, None
+    a_iota = jax.lax.broadcasted_iota(jnp.int32, votes.shape, 1)
+    return total, first_argmax(votes, a_iota < prog.n_actions)
 
 
 def current_rows(rows, stage):
@@ -252,57 +265,76 @@ def _record(prog: Program, mem: Memory, seed, n_episodes, done, values) -> None:
         mem.put(i, idx, v, m)
 
 
+def _reset(prog: Program, seed, b: Lanes, state, done, counter, rule, shift, mem: Memory, p):
+    """Auto-reset: the start state of the seeds that finished, and its rows and Q (read only for
+    those seeds, with the stage that may have just moved on)."""
+    start = prog.env.start(b.key, counter, p)
+    state = tuple(jnp.where(done, s, x) for s, x in zip(start, state))
+    stage = rule[0] if prog.staged else None
+    rows = stage_rows(prog, prog.env.obs(state))
+    q, majority = staged_values(prog, seed, rows, stage, shift, mem.gather, only=done)
+    tiles = current_rows(rows, stage) if prog.n_stages > 1 else rows[0]
+    return state, q, tiles, majority
+
+
+def _staged(prog: Program, mem: Memory, seed, b: Lanes, is_a, valid_a, inc, done, values, majority):
+    """The transfer rule on the greedy action at s before and after the update
+    (``idrrl.reuse_step``'s q_after), the log columns and the switch records."""
+    K, stage = prog.n_stages, b.rule[0]
+    q_after = b.q + jnp.where(is_a, (f32(prog.n_tilings) * inc)[:, None], 0.0)
+    unchanged = first_argmax(b.q, valid_a) == first_argmax(q_after, valid_a)
+    rule, fraction, advance = rule_step(prog, b.rule[:N_RULE], unchanged, done)
+    values += [stage, fraction]
+    if K > 1:  # the step and the episode count at which stage+1 began
+        at = seed * (K - 1) + jnp.minimum(stage, K - 2)
+        mem.put(5, at, values[2], advance)
+        mem.put(6, at, b.n_episodes + 1, advance)
+    return rule + ((majority,) if prog.shaping else ())
+
+
 def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> Lanes:
     """One ε-greedy step with the TD update, the transfer rule (staged), the episode log and
     auto-reset for a block of seeds ``seed`` int32[B]. ``hp``: (α, γ, ε, reuse shift);
-    ``p``: the env params by name (``fused.envs.env_dict``). Returns the next ``Lanes``."""
+    ``p``: the env params by name (``fused.envs.env_dict``). Returns the next ``Lanes``; a
+    seed past ``prog.budget`` episodes keeps its lanes and table (qlearning's episode_budget)."""
     alpha, gamma, epsilon, shift = hp
     A, T, K = prog.n_actions, prog.n_tilings, prog.n_stages
     act_iota = jax.lax.broadcasted_iota(jnp.int32, (seed.shape[0], prog.padded_actions), 1)
     valid_a = act_iota < A
+    active = b.n_episodes < prog.budget if prog.budget else None
     action = policy(prog, b.q, b.key, counter, epsilon, valid_a)
     is_a = act_iota == action[:, None]
     state, reward, term = prog.env.step(b.env, action, p)
     time = b.time + 1
     trunc = time.astype(jnp.float32) >= p["max_steps"]  # exact: max_steps < 2^24
     done = trunc if term is None else term | (trunc & ~term)
+    done = done if active is None else done & active  # a frozen seed ends nothing
     stage = b.rule[0] if prog.staged else None
     # bootstrap on s' = the final observation (through truncation)
     rows2 = stage_rows(prog, prog.env.obs(state))
-    q2 = staged_values(prog, seed, rows2, stage, shift, mem.gather)
+    q2, majority = staged_values(prog, seed, rows2, stage, shift, mem.gather)
     q2_max = jnp.max(jnp.where(valid_a, q2, -jnp.inf), axis=1)
     q_sa = jnp.sum(jnp.where(is_a, b.q, 0.0), axis=1)
     boot = q2_max if term is None or prog.terminal_bootstrap else jnp.where(term, f32(0.0), q2_max)
-    delta = reward + gamma * boot - q_sa
-    inc = (alpha * f32(1.0 / T)) * delta
+    target_r = reward
+    if prog.shaping:  # idrrl's reuse_shaping: acting as the frozen stages' majority at s
+        target_r = reward + jnp.where((action == b.rule[N_RULE]) & (stage > 0), f32(prog.shaping), f32(0.0))
+    inc = (alpha * f32(1.0 / T)) * (target_r + gamma * boot - q_sa)
     # Curran et al. 2016 eq. 2 on the T active tiles of (s, a) of the current stage
-    mem.add(
-        (seed[:, None] * prog.n_features + b.tiles) * A + action[:, None], jnp.broadcast_to(inc[:, None], b.tiles.shape)
-    )
+    idx = (seed[:, None] * prog.n_features + b.tiles) * A + action[:, None]
+    mem.add(idx, jnp.broadcast_to(inc[:, None], b.tiles.shape), None if active is None else active[:, None])
     tiles2 = current_rows(rows2, stage) if K > 1 else rows2[0]
-    shared = _shared_tiles(prog, tiles2, b.tiles)
-    q_next = q2 + jnp.where(is_a, (inc * shared)[:, None], 0.0)
+    q_next = q2 + jnp.where(is_a, (inc * _shared_tiles(prog, tiles2, b.tiles))[:, None], 0.0)
     ep_return = b.ep_return + reward
     end = jnp.broadcast_to((counter + jnp.uint32(1)).astype(jnp.int32), time.shape)
     values, rule = [ep_return, time, end], b.rule
-    if prog.staged:  # the greedy action at s before and after the update (idrrl.reuse_step's q_after)
-        q_after = b.q + jnp.where(is_a, (f32(T) * inc)[:, None], 0.0)
-        unchanged = first_argmax(b.q, valid_a) == first_argmax(q_after, valid_a)
-        rule, fraction, advance = rule_step(prog, b.rule, unchanged, done)
-        values += [stage, fraction]
+    if prog.staged:
+        rule = _staged(prog, mem, seed, b, is_a, valid_a, inc, done, values, majority)
     _record(prog, mem, seed, b.n_episodes, done, values)
-    if prog.staged and K > 1:  # the step and the episode count at which stage+1 began
-        at = seed * (K - 1) + jnp.minimum(stage, K - 2)
-        mem.put(5, at, end, advance)
-        mem.put(6, at, b.n_episodes + 1, advance)
-    # auto-reset: the start state's rows and Q (read only for the seeds that reset)
-    start = prog.env.start(b.key, counter, p)
-    state = tuple(jnp.where(done, s, x) for s, x in zip(start, state))
-    new_stage = rule[0] if prog.staged else None
-    rows_r = stage_rows(prog, prog.env.obs(state))
-    q_r = staged_values(prog, seed, rows_r, new_stage, shift, mem.gather, only=done)
-    tiles_r = current_rows(rows_r, new_stage) if K > 1 else rows_r[0]
-    return Lanes(
+    state, q_r, tiles_r, majority_r = _reset(prog, seed, b, state, done, counter, rule, shift, mem, p)
+    if prog.shaping:
+        rule = rule[:N_RULE] + (jnp.where(done, majority_r, majority),)
+    new = Lanes(
         env=state,
         time=jnp.where(done, 0, time),
         key=b.key,
@@ -312,4 +344,9 @@ def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> La
         rule=rule,
         q=jnp.where(done[:, None], q_r, q_next),
         tiles=jnp.where(done[:, None], tiles_r, tiles2),
+    )
+    if active is None:
+        return new
+    return jax.tree_util.tree_map(
+        lambda n, o: jnp.where(active.reshape(active.shape + (1,) * (n.ndim - 1)), n, o), new, b
     )

@@ -59,6 +59,17 @@ class FusedLearnerCarry:
     eval_return: jax.Array  # [n_updates, n_eval_episodes]
     eval_step: jax.Array  # int32[n_updates]
     n_evals: jax.Array  # int32
+    budget: int = struct.field(pytree_node=False, default=0)  # episode_budget (0: none)
+
+    @property
+    def steps(self):
+        """Env steps the learner took: the launches' steps, or where it stopped at its budget
+        (the end step of its last episode), as the XLA log's ``steps``."""
+        steps = self.fused.counter.astype(jnp.int32)
+        if not self.budget:
+            return steps
+        frozen = self.fused.lanes.n_episodes[..., 0] >= self.budget
+        return jnp.where(frozen, self.logs[2][..., self.budget - 1], steps)
 
     @property
     def weights(self):  # [n_features, n_actions], as the XLA carries' weights
@@ -75,7 +86,7 @@ class FusedLearnerCarry:
             count=lanes.n_episodes[..., 0],
             running_return=lanes.ep_return[..., 0],
             running_length=lanes.time[..., 0],
-            steps=self.fused.counter.astype(jnp.int32),
+            steps=self.steps,
         )
 
 
@@ -94,7 +105,8 @@ def q_program(cfg: dict, env, num_warps: int | None = None) -> Program:
     coder = make_tile_coder(cfg, env)
     return Program(
         lanes, (Stage(coder, 0),), coder.n_features, cfg["steps_per_update"], cfg["max_episodes"],
-        terminal_bootstrap=bool(cfg.get("terminal_bootstrap", False)), num_warps=_warps(lanes, num_warps),
+        terminal_bootstrap=bool(cfg.get("terminal_bootstrap", False)), budget=int(cfg.get("episode_budget", 0)),
+        num_warps=_warps(lanes, num_warps),
     )  # fmt: skip
 
 
@@ -120,7 +132,8 @@ def staged_program(cfg: dict, env, stages, num_warps: int | None = None) -> Prog
     return Program(
         lanes, tuple(st), int(stages.n_features), cfg["steps_per_update"], cfg["max_episodes"], staged=True,
         rule=rule, mean=f(stages.pca.mean), scale=f(stages.pca.scale), num_warps=_warps(lanes, num_warps),
-        terminal_bootstrap=bool(cfg.get("terminal_bootstrap", False)),
+        terminal_bootstrap=bool(cfg.get("terminal_bootstrap", False)), budget=int(cfg.get("episode_budget", 0)),
+        shaping=float(cfg.get("reuse_shaping", 0.0)) if K > 1 else 0.0,
     )  # fmt: skip
 
 
@@ -133,7 +146,7 @@ def init_state(prog: Program, keys, envv, weights) -> FusedState:
     q = jax.vmap(lambda w, t: jnp.sum(w[t], axis=0))(weights, tiles)
     q = jnp.concatenate([q, jnp.zeros((S, Ap - A), jnp.float32)], axis=1)
     zf, zi = jnp.zeros((S,), jnp.float32), jnp.zeros((S,), jnp.int32)
-    rule = (zi,) * N_RULE if prog.staged else ()
+    rule = (zi,) * (N_RULE + bool(prog.shaping)) if prog.staged else ()
     return FusedState(weights, Lanes(tuple(s), zi, keys, zf, zi, zf, rule, q, tiles), jnp.zeros((), jnp.uint32))
 
 
@@ -166,7 +179,7 @@ def _trainer(prog: Program, cfg: dict, env, impl, first_rows: int, qf_of, hp_of,
         fused = init_state(prog, jax.random.bits(k_fused, (1,), jnp.uint32), vector_of(prog.env.fields, env_params), w0)
         return FusedLearnerCarry(
             fused, _init_logs(prog), key, jnp.zeros((n_updates, n_eval), jnp.float32),
-            jnp.zeros((n_updates,), jnp.int32), jnp.zeros((), jnp.int32),
+            jnp.zeros((n_updates,), jnp.int32), jnp.zeros((), jnp.int32), prog.budget,
         )  # fmt: skip
 
     def update(carry: FusedLearnerCarry, hparams, env_params) -> FusedLearnerCarry:
@@ -179,8 +192,8 @@ def _trainer(prog: Program, cfg: dict, env, impl, first_rows: int, qf_of, hp_of,
             qf = qf_of(fused.weights[0], stage, hp)
             returns = ql.evaluate(qf, env, k_eval, fused.weights[0], env_params, n_eval, cfg["eval_max_steps"])
             eval_return = eval_return.at[i].set(returns.astype(jnp.float32), mode="drop")
-        step = carry.eval_step.at[i].set(fused.counter.astype(jnp.int32), mode="drop")
-        return carry.replace(fused=fused, logs=logs, key=key, eval_return=eval_return, eval_step=step, n_evals=i + 1)
+        carry = carry.replace(fused=fused, logs=logs, key=key, eval_return=eval_return)
+        return carry.replace(eval_step=carry.eval_step.at[i].set(carry.steps, mode="drop"), n_evals=i + 1)
 
     def metrics(carry: FusedLearnerCarry) -> dict[str, Any]:
         out = {
