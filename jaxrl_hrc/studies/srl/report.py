@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 
 from jaxrl_hrc.studies.srl.claims import AXIS, table_claims
+from jaxrl_hrc.studies.srl.paper import paper_value
 
 TABLE_NAMES = {
     "network": "Table 3 (network configuration)",
@@ -45,13 +46,19 @@ def merge(parts: list[dict], command: str = "") -> dict:
     }
 
 
-def _row(r, axis) -> str:
+def _row(table, r, axis) -> str:
     e = r["extra"]
     gtc = ", ".join(f"{g:.3f}" for g in e["gtc"])
     srl = e["srl_timing"]
+    ref = paper_value(table, r["env"], e[axis], e["algo"])
+    paper = (
+        "-"
+        if ref is None
+        else f"{ref[0]:.3f} / {ref[1]:.2g} / " + ("-" if ref[2] is None else f"{ref[2]:.1f} ± {ref[3]:.1f}")
+    )
     return (
         f"| {r['env']} | {e[axis]} | {e['algo']} | {gtc} | {e['gtc_mean']:.3f} | {e['knn_mse']:.4g} | "
-        f"{r['final_return_mean']:.1f} ± {r['final_return_sem']:.1f} | {r['auc_mean']:.1f} | "
+        f"{r['final_return_mean']:.1f} ± {r['final_return_sem']:.1f} | {r['auc_mean']:.1f} | {paper} | "
         f"{srl['images_per_s']:.0f} |"
     )
 
@@ -65,10 +72,11 @@ def markdown(summary: dict) -> str:
         lines += [
             f"## {TABLE_NAMES[table]}",
             "",
-            f"| task | {axis} | RL | GTC per variable | GTC_mean | KNN-MSE | final reward (last episodes) | auc | SRL images/s |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+            f"| task | {axis} | RL | GTC per variable | GTC_mean | KNN-MSE | final reward ± s.e. | auc "
+            "| paper: GTC_mean / KNN-MSE / reward ± std | SRL images/s |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
-        lines += [_row(r, axis) for r in rs if r["extra"]["input"] == "srl"]
+        lines += [_row(table, r, axis) for r in rs if r["extra"]["input"] == "srl"]
         base = [r for r in rs if r["extra"]["input"] != "srl"]
         if base:
             lines += ["", "| task | input | RL | final reward | auc |", "| --- | --- | --- | --- | --- |"]
