@@ -112,7 +112,9 @@ def reuse_step(qf: qlearning.LinearQ, env, key, weights, env_state, obs, hparams
     After: the T active tiles of (s_t, a_t) each got step·δ and lie in distinct tiling
     blocks, and the reused stages are frozen, so only Q(s_t, a_t) moves, by T·step·δ. We
     add that instead of re-reading the table: a second read of the pre-update table
-    would make XLA copy the whole table every step.
+    would make XLA copy the whole table every step. (With ``table_layout: shared`` two tilings
+    may hash to one slot, about T²/(2·table_size) of the steps: Q then moves a little more than
+    T·step·δ, which the transfer statistic does not see.)
     """
     k_act, k_env = jax.random.split(key)
     q_tm1, tiles_tm1 = qf(weights, obs)
