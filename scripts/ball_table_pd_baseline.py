@@ -55,13 +55,14 @@ def episode_returns(env, params, keys, P, D, v, n_steps=None):
     return jax.vmap(one)(keys, P, D, v)
 
 
-def run_grid(p_values, d_values, trials, v=1.0, seed=0, robot="mocap", env=None, fn=None, **param_overrides):
+def run_grid(p_values, d_values, trials, v=1.0, seed=0, robot=None, env=None, fn=None, **param_overrides):
     """Returns [nP, nD, trials], episode lengths [nP, nD, trials], wall seconds (with compile), params.
 
-    ``env``/``fn`` (from an earlier call's ``grid_fn``) reuse one compiled program across
-    param overrides: the params are an argument of the jitted function.
+    ``robot`` None is BallTable's default model (fetch). ``env``/``fn`` (from an earlier call's
+    ``grid_fn``) reuse one compiled program across param overrides: the params are an argument
+    of the jitted function.
     """
-    env = env or BallTable(dof=2, collaborator="pd", robot=robot)
+    env = env or BallTable(dof=2, collaborator="pd", **({} if robot is None else {"robot": robot}))
     params = env.default_params().replace(**param_overrides)
     n_p, n_d = len(p_values), len(d_values)
     start_keys = jax.random.split(jax.random.PRNGKey(seed), trials)  # same starts in every cell
@@ -127,6 +128,17 @@ def _versions():
     return out
 
 
+def _command(argv):
+    """The command line that gives these numbers: argv without ``--out`` (where they go changes nothing)."""
+    args, skip = [], False
+    for a in argv:
+        if skip or a == "--out" or a.startswith("--out="):
+            skip = a == "--out"
+            continue
+        args.append(a)
+    return " ".join(["python -m scripts.ball_table_pd_baseline", *args])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True, help="summary JSON path; the heatmap PNG goes next to it")
@@ -140,7 +152,8 @@ def main(argv=None):
     ap.add_argument("--roll-gain", type=float, default=None, help="override BallTableParams.roll_gain")
     ap.add_argument("--pd-delay", type=int, default=None, help="override BallTableParams.pd_delay (env steps)")
     ap.add_argument("--pos-rate", type=float, default=None, help="override BallTableParams.pos_rate (m per step)")
-    ap.add_argument("--robot", default="mocap", choices=("mocap", "fetch"), help="BallTable's robot option")
+    ap.add_argument("--pd-noise", type=float, default=None, help="override BallTableParams.pd_noise (m)")
+    ap.add_argument("--robot", default="fetch", choices=("fetch", "mocap"), help="BallTable's robot option")
     args = ap.parse_args(argv)
     n_p, n_d, trials = (4, 4, 4) if args.small else (args.n_p, args.n_d, args.trials)
     p_values = np.linspace(0.1, 1.25, n_p)
@@ -152,6 +165,7 @@ def main(argv=None):
             ("roll_gain", args.roll_gain),
             ("pd_delay", args.pd_delay),
             ("pos_rate", args.pos_rate),
+            ("pd_noise", args.pd_noise),
         )
         if v is not None
     }
@@ -161,11 +175,11 @@ def main(argv=None):
     grid = ret.mean(-1)
     n = ret.size
     summary = {
-        "experiment": "ball_table_pd_baseline" + ("" if args.robot == "mocap" else f"_{args.robot}"),
+        "experiment": "ball_table_pd_baseline" + ("" if args.robot == "fetch" else f"_{args.robot}"),
         "device": jax.devices()[0].device_kind,
         "host_cpu": _cpu_name(),
         "date": time.strftime("%Y-%m-%d", time.gmtime()),
-        "command": "python -m scripts.ball_table_pd_baseline " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": _command(argv if argv is not None else sys.argv[1:]),
         "versions": _versions(),
         "wall_s": round(time.time() - t0, 2),
         "runs": [
@@ -190,6 +204,7 @@ def main(argv=None):
                     "roll_gain": float(params.roll_gain),
                     "pd_delay": int(params.pd_delay),
                     "pos_rate": float(params.pos_rate),
+                    "pd_noise": float(params.pd_noise),
                     "robot": args.robot,
                     "run_s_including_compile": round(run_s, 2),
                 },

@@ -14,10 +14,11 @@ Static options (they fix shapes or the program):
   human's too (``observe`` gives the layout; 43 and 67 entries).
 - ``mode`` ∈ {"single", "robot_robot"}: robot_robot is §4.3.3 — one agent drives both
   manipulators at 5 DOF each (action = robot's 5 then human's 5), full observation.
-- ``robot`` ∈ {"mocap", "fetch"}: "mocap" moves each bar directly as a mocap body;
-  "fetch" holds each bar in a Fetch arm of Gymnasium-Robotics (§4.2.2), whose gripper
-  follows a welded mocap target as in Gym's Fetch envs (``fetch``, ``fetch_scene``), and
-  observes Table 8.1's 15 joints, grip and bar force/torque sensors (61 and 103 entries).
+- ``robot`` ∈ {"fetch", "mocap"}: "fetch" (the default, §4.2.2) holds each bar in a Fetch
+  arm of Gymnasium-Robotics, whose gripper follows a welded mocap target as in Gym's Fetch
+  envs (``fetch``, ``fetch_scene``), and observes Table 8.1's 15 joints, grip and bar
+  force/torque sensors (61 and 103 entries); "mocap" (an ablation without arms) moves each
+  bar directly as a mocap body (43 and 67 entries).
 
 Goal (§4.3.1): it starts at the circle point closest to the ball's start and moves at
 angular speed v in **rad/s** (counter-clockwise seen from above for v > 0).
@@ -53,17 +54,21 @@ DOF_DIMS = {  # Table 4.2
 COLLABORATORS = ("pd", "static")
 OBS_MODES = ("own", "full")
 MODES = ("single", "robot_robot")
-ROBOTS = ("mocap", "fetch")
-# robot="fetch" defaults, calibrated on the PD-alone grid only (docs/results/ball_table_pd_baseline_fetch.md):
+ROBOTS = ("fetch", "mocap")
+# robot="fetch" defaults, calibrated on the PD-alone grid only (Haslum 2019 §5.1's 10 x 10 P x D
+# grid, v = 1; docs/results/ball_table_pd_baseline.md lists every setting tried and its grid):
 # - pos_rate 0.05 m per step: Gym's Fetch action scale (fetch_env._set_action), which the
 #   arm's inertia smooths (the mocap variant needs 0.02); rot_rate stays 0.1 rad
-# - height_gain 1.0 m per unit of u_x (roll_gain = height_gain / 0.3 as before): at 0.5 the
-#   grid keeps rising with D, as in the mocap variant; at 1.0 the arm's lag turns a large
-#   D term into over-reaction, so D >= 0.6 fails (the ball reaches the rail)
-# - pd_delay 2 env steps (0.08 s, under a human's 0.1-0.2 s visual reaction): with it the
-#   best D column is D = 0.21 (at 0 it is 0.32-0.43); 3 steps drop P = 1.0, D = 0.2 to a
-#   poor cell. Tried: height_gain 0.5-2.0, pd_delay 0-4 (the md file lists them)
-FETCH_PARAMS = {"pos_rate": 0.05, "height_gain": 1.0, "roll_gain": 1.0 / 0.3, "pd_delay": 2}
+# - height_gain 0.75 m per unit of u_x, roll_gain = height_gain / 0.3 (a bar end moves as far
+#   under roll as the bar under height, so both axes tilt the board alike): at 0.4 the loop is
+#   so soft that D only adds damping and the best D is >= 0.4; at 1.0 a large D term turns
+#   the arm's and the strings' lag into an instability (every D >= 0.6 cell fails in 2 s)
+# - pd_delay 1 env step (0.04 s of reaction on top of the arm's and the board's own lag): at
+#   2 the low-D and high-P cells go unstable too
+# - pd_noise 0.005 m: a person's reading of a ball's position on a table an arm's length away
+#   is a few mm off; the derivative term amplifies it (D * sqrt(2) / dt), which is what makes
+#   D >= 0.6 gradually poor and keeps even the best partner near 340 rather than 380
+FETCH_PARAMS = {"pos_rate": 0.05, "height_gain": 0.75, "roll_gain": 0.75 / 0.3, "pd_delay": 1, "pd_noise": 0.005}
 HUMAN, ROBOT = 0, 1  # manipulator index (scene.MANIPULATORS order, mocap order)
 
 
@@ -94,6 +99,9 @@ class BallTableParams:
     # the PD human's reaction delay, env steps (0 .. pd_human.MAX_DELAY): it acts on the error
     # it saw that many steps ago; 0 (the mocap variant's calibration) reacts at once
     pd_delay: int = 0
+    # the PD human's reading of the ball position (board frame) carries Gaussian noise of this
+    # standard deviation (m), drawn per env step from the step key; 0 reads it exactly
+    pd_noise: float = 0.0
 
 
 @struct.dataclass
@@ -140,7 +148,7 @@ class BallTable(Environment):
         timestep=S.TIMESTEP,
         iterations=4,
         ls_iterations=8,
-        robot="mocap",
+        robot="fetch",
     ):
         _check("robot", robot, ROBOTS)
         _check("mode", mode, MODES)
@@ -251,7 +259,8 @@ class BallTable(Environment):
             human_delta = self.pose_delta(action[n:], params)
         elif self.collaborator == "pd":
             ball, _ = O.ball_in_board(state.qpos, state.qvel)
-            pd_err = O.goal_xy(state.goal_angle, params.goal_radius) - ball[:2]
+            goal = O.goal_xy(state.goal_angle, params.goal_radius)
+            pd_err = pd_human.perceived_error(goal, ball[:2], params.pd_noise, key)
             seen, seen_prev = pd_human.delayed(pd_err, state.pd_err, state.pd_hist, params.pd_delay)
             pd_hist = jnp.concatenate([state.pd_err[None], state.pd_hist[:-1]])
             u = pd_human.pd_command(seen, seen_prev, state.P, state.D, self.dt)

@@ -3,30 +3,42 @@
 e_x = x_goal − x_ball, e_y = y_goal − y_ball in the board frame; per axis
 u = K_p e + K_d ė with K_i = 0 and equal gains on both axes (K_p = P, K_d = D).
 u_x drives the height of the human's bar, u_y its roll. ė is the backward difference
-of e over one env step (what a sampled PD loop sees); it is 0 on the first step. An
-optional reaction delay (``BallTableParams.pd_delay`` env steps, ``delayed``) makes the
-human act on the error it saw that many steps ago.
+of e over one env step divided by its 0.04 s, i.e. de/dt in 1/s as eq. 4.3 writes it; it
+is 0 on the first step. (Taken per step, without the division, the D term is 25 times
+weaker: D = 0.2 is then a derivative time of 8 ms, and on the Fetch model no cell of the
+grid balances the ball for long — docs/results/ball_table_pd_baseline.md.)
 
-The thesis does not give the scale from u to the arm's motion; we treat u as a pose
-*target* relative to the human's rest pose (stable with PD, unlike a velocity command,
-which would make the ball a triple integrator that no PD can stabilise):
+What the human sees (``perceived_error``): the ball position with Gaussian noise of
+``BallTableParams.pd_noise`` m per axis, drawn from the step key, and (``delayed``) as it
+was ``pd_delay`` env steps ago. The noise is what makes a large D poor, as for a person:
+the derivative of a noisy reading is noisier by D·√2/dt, so a high-D human shakes the table.
+
+The thesis does not give the scale from u to the arm's motion; u is a pose *target*
+relative to the human's rest pose (stable with PD, unlike a velocity command, which
+would make the ball a triple integrator that no PD can stabilise):
 
     z_target    = height_gain · u_x            (m; raising the human's side rolls the
                                                 ball toward the robot, +x)
     roll_target = −roll_gain · u_y             (rad; the bar's +y end goes down, the
                                                 ball rolls toward +y)
 
-and the human moves toward the target under the same rate limits and workspace as the
-robot. ``height_gain``/``roll_gain`` are calibrated so that P = 1.0, D = 0.2 is a good
-collaborator and the thesis's P × D grid spans skilled to unskilled
-(docs/ball_table.md, scripts/ball_table_pd_baseline.py).
+(``pd_target``). The human reaches it through the robot's end-effector interface: a
+pose change of at most the robot's action limit (``pos_rate``, ``rot_rate``) per step
+(``pd_delta``), in the same workspace. The constants are calibrated on the PD-alone grid
+(``env.FETCH_PARAMS``, scripts/ball_table_pd_baseline.py).
 """
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 
 MAX_DELAY = 8  # env steps (0.32 s) of reaction delay the state's error history can hold
+
+
+def perceived_error(goal, ball_xy, noise, key):
+    """e = goal − ball [2] (board frame, m) as the human reads it: ball position + N(0, noise²) per axis."""
+    return goal - (ball_xy + noise * jax.random.normal(key, ball_xy.shape, ball_xy.dtype))
 
 
 def delayed(err, err_prev, hist, delay):

@@ -1,4 +1,4 @@
-"""BallTable (Haslum 2019): model, API, physics probes, PD human, DOF and observation layout.
+"""BallTable(robot="mocap") (Haslum 2019), the ablation without arms: model, API, physics probes, PD human, DOFs, observations.
 
 CPU-sized: every jitted function is compiled once per module (fixtures), rollouts are a
 few dozen steps except the one 400-step stability rollout over a small batch. Compiling the
@@ -25,7 +25,7 @@ ON_TOP = S.BOARD_HALF_THICK + S.BALL_RADIUS
 
 @pytest.fixture(scope="module")
 def env2():
-    return BallTable(dof=2, collaborator="pd")
+    return BallTable(robot="mocap", dof=2, collaborator="pd")
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +72,7 @@ def test_model_compiles_and_hangs_level(env2):
 
 
 def test_registered_and_bad_options():
-    env, params = envs_mjx.make("BallTable", dof=3, obs="full")
+    env, params = envs_mjx.make("BallTable", dof=3, obs="full", robot="mocap")
     assert isinstance(env, BallTable) and env.dof == 3 and params.max_steps == 400
     for kwargs, name in [
         ({"dof": 7}, "dof"),
@@ -83,17 +83,17 @@ def test_registered_and_bad_options():
         ({"mode": "robot_robot", "obs": "own"}, "obs"),
     ]:
         with pytest.raises(ValueError, match=name):
-            BallTable(**kwargs)
+            BallTable(robot="mocap", **kwargs)
 
 
 def test_action_and_observation_sizes():
     for dof in (2, 3, 4, 5, 6):
-        env = BallTable(dof=dof)
+        env = BallTable(robot="mocap", dof=dof)
         assert env.action_space(env.default_params()).shape == (dof,)
         assert env.action_dims == tuple(f"robot_{d}" for d in E.DOF_DIMS[dof])
     key = jax.random.PRNGKey(0)
     for kwargs, n_obs, n_act in [({"obs": "own"}, 43, 5), ({"obs": "full"}, 67, 5), ({"mode": "robot_robot"}, 67, 10)]:
-        env = BallTable(**kwargs)
+        env = BallTable(robot="mocap", **kwargs)
         params = env.default_params()
         obs, _ = env.reset(key, params)
         assert obs.shape == (n_obs,) == env.observation_space(params).shape
@@ -102,7 +102,7 @@ def test_action_and_observation_sizes():
 
 @pytest.mark.parametrize("dof", [2, 3, 4, 5, 6])
 def test_action_maps_onto_table_4_2_dims(dof):
-    env = BallTable(dof=dof)
+    env = BallTable(robot="mocap", dof=dof)
     params = env.default_params()
     delta = np.asarray(env.pose_delta(jnp.ones(dof), params))
     controlled = [E.DIMS.index(d) for d in E.DOF_DIMS[dof]]
@@ -292,13 +292,13 @@ def test_uncontrolled_dofs_stay_fixed_and_workspace_holds(env2, step2):
 
 @pytest.mark.slow
 def test_static_collaborator_and_robot_robot_drive_the_right_grips():
-    static = BallTable(dof=2, collaborator="static")
+    static = BallTable(robot="mocap", dof=2, collaborator="static")
     p = static.default_params()
     _, s = static.reset(jax.random.PRNGKey(0), p)
     _, s, *_ = jax.jit(static.step)(jax.random.PRNGKey(1), s, jnp.array([1.0, 1.0]), p)
     assert np.all(np.asarray(s.grip[E.HUMAN]) == 0) and np.asarray(s.grip[E.ROBOT])[[2, 3]].min() > 0
 
-    rr = BallTable(mode="robot_robot")
+    rr = BallTable(robot="mocap", mode="robot_robot")
     p = rr.default_params()
     _, s = rr.reset(jax.random.PRNGKey(0), p)
     action = jnp.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 0.5, 0.0, 0.0])  # robot still; human x, y, z
@@ -317,7 +317,7 @@ def test_400_random_steps_stable_at_every_dof():
     One compile serves all DOFs: a 6-DOF env with actions masked to each DOF's Table 4.2
     dims is exactly that DOF's env (``test_action_maps_onto_table_4_2_dims``).
     """
-    env = BallTable(dof=6, collaborator="pd")
+    env = BallTable(robot="mocap", dof=6, collaborator="pd")
     wrapped = AutoReset(env)
     params = env.default_params().replace(P_lo=0.1, P_hi=1.25, D_lo=0.1, D_hi=1.1, v_lo=-1.5, v_hi=1.5)
     masks = np.array([[float(d in E.DOF_DIMS[dof]) for d in E.DIMS] for dof in (2, 3, 4, 5, 6) for _ in range(2)])

@@ -16,7 +16,9 @@ import mujoco
 import numpy as np
 import pytest
 
+import envs_mjx
 from envs_mjx.ball_table import BallTable
+from envs_mjx.ball_table import env as E
 from envs_mjx.ball_table import fetch as FM
 from envs_mjx.ball_table import fetch_scene as F
 from envs_mjx.ball_table import observe as O
@@ -174,6 +176,17 @@ def test_observation_layout_and_option_checks(env):
         np.testing.assert_allclose(block[33:36], grip_vel)
         np.testing.assert_allclose(block[36:39], force)
         np.testing.assert_allclose(block[39:42], torque)
+
+
+def test_fetch_is_the_default_model_with_its_calibrated_constants():
+    e, params = envs_mjx.make("BallTable", dof=2)
+    assert e.robot == "fetch" and BallTable().robot == "fetch"
+    assert e.obs_size == N_COMMON + 42  # Table 8.1: 15 joints, 15 velocities, grip, force, torque
+    for name, value in E.FETCH_PARAMS.items():
+        assert float(getattr(params, name)) == pytest.approx(value), name
+    # the mocap ablation keeps its own constants: no reaction delay, an exact reading of the ball
+    mocap = BallTable(dof=2, robot="mocap").default_params()
+    assert mocap.pd_delay == 0 and mocap.pd_noise == 0.0 and mocap.height_gain == 0.5
 
 
 def test_jitted_batched_reset_is_the_eager_one(env):
