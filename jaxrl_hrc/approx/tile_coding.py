@@ -167,17 +167,19 @@ class TileCoder:
         out = [self._tile_index([coords[..., i] for i in group], gi) for gi, group in enumerate(self.groups)]
         return jnp.concatenate(out) if len(out) > 1 else out[0]
 
-    def group_tiles(self, columns, gi: int = 0):
+    def group_tiles(self, columns, gi: int = 0, width: int | None = None):
         """Indices int32[..., T] of group ``gi``'s tilings from its variables' ``columns``
         (one array [...] per variable, any common shape): a batch of states without a
         trailing n_dims axis, for kernels. ``coordinates`` per column: the same formula,
         but a compiler may round f_i T differently at a tile edge (scalar vs vector
-        constants), so a state on an edge can land in the neighbouring tile."""
+        constants), so a state on an edge can land in the neighbouring tile. ``width``
+        (>= T, default T): lanes of the tiling axis, for kernels whose shapes are powers of
+        two; lanes t >= T hold no tile (the caller masks them)."""
         group = self.groups[gi]
         T = self.n_tilings
         first = jnp.asarray(columns[0])
         dtype = first.dtype if jnp.issubdtype(first.dtype, jnp.floating) else jnp.zeros(()).dtype
-        t = jax.lax.broadcasted_iota(jnp.int32, first.shape + (T,), first.ndim)
+        t = jax.lax.broadcasted_iota(jnp.int32, first.shape + (width or T,), first.ndim)
         coords = []
         for j, (i, x) in enumerate(zip(group, columns)):
             lo, hi = np.asarray(self.low[i], dtype), np.asarray(self.high[i], dtype)

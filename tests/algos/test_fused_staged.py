@@ -132,7 +132,8 @@ def test_idrrl_kernel_equals_reference(name, kw):
 
 @pytest.mark.slow
 def test_drrl_kernel_equals_reference_with_the_authors_options():
-    """DRRL (one projected stage) on MountainCar2D with walls=clip and terminal bootstrapping."""
+    """DRRL (one projected stage) on MountainCar2D with Curran et al.'s code's options: walls=clip,
+    terminal bootstrapping, 6 tilings (padded to 8 lanes in the kernel) in one shared hashed table."""
     ref, ker = _run_drrl("reference"), _run_drrl("interpret")
     _assert_equal_runs(ref, ker)
     m = ref[1]
@@ -142,7 +143,8 @@ def test_drrl_kernel_equals_reference_with_the_authors_options():
 
 def _run_drrl(impl):
     static = {k: v for k, v in _static().items() if k in drrl.STATIC_SCHEMA}
-    cfg = idrrl.resolve_static(dict(static, dim=1, terminal_bootstrap=True, n_eval_episodes=0), drrl.STATIC_SCHEMA)
+    opts = dict(dim=1, terminal_bootstrap=True, n_tilings=6, table_layout="shared", n_eval_episodes=0)
+    cfg = idrrl.resolve_static(dict(static, **opts), drrl.STATIC_SCHEMA)
     env, p = _env("MountainCar2D", walls="clip")
     if "drrl" not in _STAGES:
         _STAGES["drrl"] = build_stages(cfg, env, [cfg["dim"]], full=False)
@@ -249,8 +251,8 @@ def test_backend_resolution(monkeypatch):
     slow_demos = dict(kind="good", n_states=10, train_steps=10**9)
     for mod in (idrrl, drrl):
         static = {k: v for k, v in _static(demos=slow_demos).items() if k in mod.STATIC_SCHEMA}
-        with pytest.raises(ConfigError, match="n_tilings"):
-            mod.make_trainer(dict(static, backend="fused", n_tilings=6), env)
+        with pytest.raises(ConfigError, match="one_dimensional"):
+            mod.make_trainer(dict(static, backend="fused", one_dimensional=True), env)
 
 
 def _window_means(m, lo, hi):
@@ -298,3 +300,23 @@ def test_idrrl_learning_curves_agree_with_xla():
     sw = {k: np.asarray(m["stage_switch_step"])[:, 0].astype(float) for k, m in out.items()}
     assert (sw["xla"] > 0).all() and (sw["fused"] > 0).all()  # every learner reached the full state
     assert abs(sw["xla"].mean() - sw["fused"].mean()) < 4 * welch(sw["xla"], sw["fused"]) + 1e-6
+
+
+def test_padded_tilings_are_the_library_s():
+    """10 tilings (Curran et al.'s code) run on 16 lanes: the first 10 are the library coder's
+    tiles, the padding points at row 0 and is masked out of every read and add."""
+    env, _ = envs_mjx.make("MountainCar3D")
+    cfg = ql.resolve_static(dict(n_tilings=10, tiles_per_dim=10, table_size=128, table_layout="shared"))
+    prog = ft.q_program(cfg, env)
+    assert (prog.n_tilings, prog.tile_width) == (10, 16)
+    obs = jax.random.uniform(jax.random.key(2), (64, 4), minval=-1.2, maxval=0.6) * jnp.array([1, 1, 0.06, 0.06])
+    rows, want, real = jax.jit(
+        lambda o: (
+            fp.stage_rows(prog, list(o.T))[0],
+            jax.vmap(ql.make_tile_coder(cfg, env).active_tiles)(o),
+            fp.row_index(prog, jnp.zeros(64, jnp.int32), fp.stage_rows(prog, list(o.T))[0])[1],
+        )
+    )(obs)
+    np.testing.assert_array_equal(np.asarray(rows)[:, :10], np.asarray(want))
+    assert (np.asarray(rows)[:, 10:] == 0).all()
+    assert np.asarray(real)[:, :10, : prog.n_actions].all() and not np.asarray(real)[:, 10:].any()

@@ -109,7 +109,6 @@ def test_backend_resolution():
         (point, {}, "MountainCar"),
         (swimmer, {}, "low/high"),
         (env, dict(one_dimensional=True), "one_dimensional"),
-        (env, dict(n_tilings=12), "power of two"),
     ]
     for e, kw, match in cases:
         cfg = ql.resolve_static(dict(STATIC, backend="fused", **kw))

@@ -93,9 +93,6 @@ def unsupported(cfg: dict, env, algo: str = "qlearning") -> str | None:
         return "the fused kernel computes in float32; jax_enable_x64 is on"
     if cfg["one_dimensional"]:
         return "one_dimensional tilings are not in the fused kernel"
-    t = cfg["n_tilings"]
-    if t & (t - 1):
-        return f"n_tilings must be a power of two for the fused kernel (Triton shapes), got {t}"
     for key, field in _schema(algo).items():
         if key not in IMPLEMENTED and key in cfg and cfg[key] != field.default:
             return f"{key}={cfg[key]!r} is not implemented by the fused kernel (only its default {field.default!r})"

@@ -71,7 +71,7 @@ def launch_kernel(prog: Program, interpret: bool = False):
     from jax.experimental import pallas as pl
     from jax.experimental.pallas import triton as pltr
 
-    S, B, T, Ap = prog.n_seeds, prog.block, prog.n_tilings, prog.padded_actions
+    S, B, T, Ap = prog.n_seeds, prog.block, prog.tile_width, prog.padded_actions
     n_vec, n_env = n_vectors(prog), len(prog.env.fields)
     kernel = _kernel_body(prog)
     full = lambda shape: pl.BlockSpec(shape, lambda i: (0,) * len(shape))

@@ -79,6 +79,11 @@ class Program:
         return self.stages[0].coder.n_tilings
 
     @property
+    def tile_width(self) -> int:
+        """Lanes of the tiling axis: T padded to a power of two (Triton shapes; lanes >= T masked)."""
+        return 1 << (self.n_tilings - 1).bit_length()
+
+    @property
     def n_stages(self) -> int:
         return len(self.stages)
 
@@ -137,8 +142,17 @@ def stage_rows(prog: Program, cols) -> list:
             if z is None:  # (x − μ)/σ, shared by the projected stages
                 z = [(c - f32(m)) / f32(s) for c, m, s in zip(cols, prog.mean, prog.scale)]
             x = [_dot(z, row) for row in st.components]
-        out.append(st.coder.group_tiles(x) + np.int32(st.offset))
+        rows = st.coder.group_tiles(x, width=prog.tile_width) + np.int32(st.offset)
+        real = tile_lanes(prog, rows.shape)
+        out.append(rows if real is None else jnp.where(real, rows, np.int32(st.offset)))  # padding: in range
     return out
+
+
+def tile_lanes(prog: Program, shape):
+    """bool[shape] (tiling axis last): the lanes that are tilings, or None when all are."""
+    if prog.tile_width == prog.n_tilings:
+        return None
+    return jax.lax.broadcasted_iota(jnp.int32, shape, len(shape) - 1) < prog.n_tilings
 
 
 def _dot(z, row):
@@ -154,7 +168,9 @@ def row_index(prog: Program, seed, rows):
     A, Ap = prog.n_actions, prog.padded_actions
     a = jax.lax.broadcasted_iota(jnp.int32, rows.shape + (Ap,), 2)
     base = (seed[:, None] * prog.n_features + rows) * A
-    return base[:, :, None] + jnp.minimum(a, A - 1), a < A
+    valid = a < A
+    real = tile_lanes(prog, rows.shape)
+    return base[:, :, None] + jnp.minimum(a, A - 1), valid if real is None else valid & real[:, :, None]
 
 
 def staged_values(prog: Program, seed, rows, stage, shift, gather, only=None):
@@ -251,9 +267,14 @@ def _shared_tiles(prog: Program, rows2, rows):
     """How many of the updated rows ``rows`` [B, T] are rows of s' (``rows2``): per tiling when
     each tiling has its own block (a tiling's tiles never meet another's), else every pair
     (``table_layout: shared``: tiles of different tilings may hash to one slot)."""
+    real = tile_lanes(prog, rows.shape)
     if not any(st.coder.shared for st in prog.stages):
-        return jnp.sum((rows2 == rows).astype(jnp.float32), axis=1)
-    return jnp.sum((rows2[:, :, None] == rows[:, None, :]).astype(jnp.float32), axis=(1, 2))
+        same = rows2 == rows
+        return jnp.sum((same if real is None else same & real).astype(jnp.float32), axis=1)
+    same = rows2[:, :, None] == rows[:, None, :]
+    if real is not None:
+        same = same & real[:, :, None] & real[:, None, :]
+    return jnp.sum(same.astype(jnp.float32), axis=(1, 2))
 
 
 def _record(prog: Program, mem: Memory, seed, n_episodes, done, values) -> None:
@@ -322,7 +343,9 @@ def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> La
     inc = (alpha * f32(1.0 / T)) * (target_r + gamma * boot - q_sa)
     # Curran et al. 2016 eq. 2 on the T active tiles of (s, a) of the current stage
     idx = (seed[:, None] * prog.n_features + b.tiles) * A + action[:, None]
-    mem.add(idx, jnp.broadcast_to(inc[:, None], b.tiles.shape), None if active is None else active[:, None])
+    m = tile_lanes(prog, b.tiles.shape)
+    m = m if active is None else (active[:, None] if m is None else m & active[:, None])
+    mem.add(idx, jnp.broadcast_to(inc[:, None], b.tiles.shape), m)
     tiles2 = current_rows(rows2, stage) if K > 1 else rows2[0]
     q_next = q2 + jnp.where(is_a, (inc * _shared_tiles(prog, tiles2, b.tiles))[:, None], 0.0)
     ep_return = b.ep_return + reward

@@ -142,8 +142,9 @@ def init_state(prog: Program, keys, envv, weights) -> FusedState:
     initial table ``weights`` [S, F, A]; Q(s_0, ·) is stage 0's."""
     S, A, Ap = keys.shape[0], prog.n_actions, prog.padded_actions
     s = prog.env.start(keys, jnp.uint32(0xFFFFFFFF), env_dict(prog.env.fields, envv))
-    tiles = stage_rows(prog, prog.env.obs(s))[0]
-    q = jax.vmap(lambda w, t: jnp.sum(w[t], axis=0))(weights, tiles)
+    tiles = stage_rows(prog, prog.env.obs(s))[0]  # [S, tile_width]
+    real = jnp.arange(prog.tile_width) < prog.n_tilings
+    q = jax.vmap(lambda w, t: jnp.sum(jnp.where(real[:, None], w[t], 0.0), axis=0))(weights, tiles)
     q = jnp.concatenate([q, jnp.zeros((S, Ap - A), jnp.float32)], axis=1)
     zf, zi = jnp.zeros((S,), jnp.float32), jnp.zeros((S,), jnp.int32)
     rule = (zi,) * (N_RULE + bool(prog.shaping)) if prog.staged else ()
