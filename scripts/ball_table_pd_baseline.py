@@ -13,6 +13,7 @@ vmapped, jitted ``lax.scan``. Writes a summary JSON in the docs/guide/results.md
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import sys
@@ -106,6 +107,23 @@ def heatmap(path, p_values, d_values, grid, title):
     plt.close(fig)
 
 
+def plot_json(path):
+    """The heatmap PNG next to a summary JSON of ``main`` (skipped, with a note, without matplotlib)."""
+    path = Path(path)
+    data = json.loads(path.read_text())
+    extra = data["runs"][0]["extra"]
+    try:
+        heatmap(
+            path.with_suffix(".png"),
+            extra["P"],
+            extra["D"],
+            np.asarray(extra["grid_return_mean"]),
+            f"PD alone, v = {extra['v_rad_per_s']} rad/s, {extra['trials_per_cell']} trials/cell",
+        )
+    except ImportError:
+        print(f"matplotlib is not installed: no PNG (draw it later with --plot {path})")
+
+
 def _cpu_name():
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -141,7 +159,7 @@ def _command(argv):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True, help="summary JSON path; the heatmap PNG goes next to it")
+    ap.add_argument("--out", help="summary JSON path (required unless --plot); the heatmap PNG goes next to it")
     ap.add_argument("--small", action="store_true", help="4 × 4 grid, 4 trials: a quick CPU run")
     ap.add_argument("--n-p", type=int, default=10)
     ap.add_argument("--n-d", type=int, default=10)
@@ -154,7 +172,12 @@ def main(argv=None):
     ap.add_argument("--pos-rate", type=float, default=None, help="override BallTableParams.pos_rate (m per step)")
     ap.add_argument("--pd-noise", type=float, default=None, help="override BallTableParams.pd_noise (m)")
     ap.add_argument("--robot", default="fetch", choices=("fetch", "mocap"), help="BallTable's robot option")
+    ap.add_argument("--plot", metavar="JSON", help="only draw the heatmap PNG of a summary JSON written before")
     args = ap.parse_args(argv)
+    if args.plot:
+        return plot_json(args.plot)
+    if not args.out:
+        ap.error("--out is required (or --plot JSON)")
     n_p, n_d, trials = (4, 4, 4) if args.small else (args.n_p, args.n_d, args.trials)
     p_values = np.linspace(0.1, 1.25, n_p)
     d_values = np.linspace(0.1, 1.1, n_d)
@@ -214,7 +237,7 @@ def main(argv=None):
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out, summary)
-    heatmap(out.with_suffix(".png"), p_values, d_values, grid, f"PD alone, v = {args.v} rad/s, {trials} trials/cell")
+    plot_json(out)
     print(
         f"returns {grid.min():.1f} .. {grid.max():.1f}; P=1.0,D=0.2-ish cell: "
         f"{grid[np.abs(p_values - 1.0).argmin(), np.abs(d_values - 0.2).argmin()]:.1f}; wrote {out}"
