@@ -4,7 +4,7 @@
 # on the card and compile on separate cores), then merged into $OUT/srl.json and $OUT/srl.md
 # (jaxrl_hrc.studies.srl.report recomputes every table's claims over all its parts). Parts:
 #   Table 3, per task: conv configuration 1, 2, 3 (PPO and DQN on the learned states) and the
-#     baselines (PPO and DQN on the ground truth and on the raw pixels);
+#     baselines (PPO and DQN on the ground truth; PPO and DQN on the raw pixels);
 #   Table 4, per task: the embedded dimensions in five chunks of two;
 #   Table 5, per task: the five datasets in one part (they share the behaviour PPO).
 # Each part's srl.json carries the SRL training throughput (extra.srl_timing.images_per_s,
@@ -38,7 +38,8 @@ for task in $SRL_TASKS; do
     case $t in
       3) if [ "$DIR" = configs ]; then
            for c in 1 2 3; do part "t3_${task}_c$c" 3 "$task" "values=[$c]" "rl.inputs=[srl]"; done
-           part "t3_${task}_baselines" 3 "$task" "values=[2]" "rl.inputs=[ground_truth,pixels]"
+           part "t3_${task}_ground_truth" 3 "$task" "values=[2]" "rl.inputs=[ground_truth]"
+           part "t3_${task}_pixels" 3 "$task" "values=[2]" "rl.inputs=[pixels]"
          else part "t3_$task" 3 "$task"; fi ;;
       4) if [ "$DIR" = configs ]; then
            for chunk in "1,2" "3,4" "10,20" "50,100" "200,1000"; do part "t4_${task}_${chunk//,/_}" 4 "$task" "values=[$chunk]"; done
