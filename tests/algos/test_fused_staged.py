@@ -320,3 +320,21 @@ def test_padded_tilings_are_the_library_s():
     np.testing.assert_array_equal(np.asarray(rows)[:, :10], np.asarray(want))
     assert (np.asarray(rows)[:, 10:] == 0).all()
     assert np.asarray(real)[:, :10, : prog.n_actions].all() and not np.asarray(real)[:, 10:].any()
+
+
+@pytest.mark.slow
+def test_staged_kernel_lowers_to_triton():
+    """IDRRL with Curran et al.'s code's options (10 tilings on 16 lanes, one shared table,
+    episode budget, majority shaping, walls=clip) exports for CUDA as one Triton kernel: every
+    primitive of the step has a Triton lowering (the interpreter does not check that)."""
+    kw = dict(dims=[1, 3], reuse_shaping=-0.1, episode_budget=20, n_tilings=10, table_layout="shared")
+    cfg, stages = _stages("MountainCar3D", "idrrl", n_eval_episodes=0, **kw)
+    env, p = _env("MountainCar3D", walls="clip")
+    tr = ft.make_fused_staged_trainer(cfg, env, stages, impl="kernel")
+    c = jax.vmap(tr.init, (0, None, None))(jax.random.split(jax.random.key(0), 4), HP, p)
+    exp = jax.export.export(
+        jax.jit(jax.vmap(tr.update, (0, None, None))),
+        platforms=["cuda"],
+        disabled_checks=[jax.export.DisabledSafetyCheck.custom_call("__gpu$xla.gpu.triton")],
+    )(c, HP, p)
+    assert exp.mlir_module().count("xla.gpu.triton") == 1

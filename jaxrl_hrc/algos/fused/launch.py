@@ -13,6 +13,7 @@ interpreter: integers exactly, floats to rounding (``tests/algos/test_fused_stag
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import jax
@@ -31,7 +32,17 @@ class FusedState(NamedTuple):
     counter: jax.Array
 
 
-def _kernel_body(prog: Program):
+def _atomic_add(w_ref, interpret: bool, idx, v, m):
+    """Masked atomic add; Pallas' interpreter has no masked atomics, so there the masked-off
+    lanes add 0.0 instead (the same table: w + 0.0 = w)."""
+    from jax.experimental.pallas import triton as pltr
+
+    if m is not None and interpret:
+        v, m = jnp.where(m, v, jnp.float32(0.0)), None
+    pltr.atomic_add(w_ref, (idx,), v, mask=m)
+
+
+def _kernel_body(prog: Program, interpret: bool):
     """The Pallas kernel. Refs: hp, envp, counter, table, q, tiles, the lanes' vectors, the
     logs (inputs), then the table, q, tiles, vectors and logs (outputs; table and logs aliased)."""
     from jax.experimental import pallas as pl
@@ -51,7 +62,7 @@ def _kernel_body(prog: Program):
         seed = pl.program_id(0) * B + jax.lax.broadcasted_iota(jnp.int32, (B,), 0)
         mem = Memory(
             gather=lambda idx, m: pltr.load(w_ref.at[idx], mask=m, other=0.0),
-            add=lambda idx, v, m: pltr.atomic_add(w_ref, (idx,), v, mask=m),
+            add=functools.partial(_atomic_add, w_ref, interpret),
             put=lambda i, idx, v, m: pltr.store(log_refs[i].at[idx], v, mask=m),
         )
         b = lanes_of(prog, [r[...] for r in vec_in], q_in[...], tiles_in[...])
@@ -73,7 +84,7 @@ def launch_kernel(prog: Program, interpret: bool = False):
 
     S, B, T, Ap = prog.n_seeds, prog.block, prog.tile_width, prog.padded_actions
     n_vec, n_env = n_vectors(prog), len(prog.env.fields)
-    kernel = _kernel_body(prog)
+    kernel = _kernel_body(prog, interpret)
     full = lambda shape: pl.BlockSpec(shape, lambda i: (0,) * len(shape))
     vec_spec = pl.BlockSpec((B,), lambda i: (i,))
     mat_spec = lambda width: pl.BlockSpec((B, width), lambda i: (i, 0))

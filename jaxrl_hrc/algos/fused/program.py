@@ -187,8 +187,8 @@ def staged_values(prog: Program, seed, rows, stage, shift, gather, only=None):
             m = m & only[:, None, None]
         qk = jnp.sum(gather(idx, m), axis=1)
         if prog.shaping and k < prog.n_stages - 1:  # the last stage is never frozen
-            valid = m[:, 0, :]
             a_iota = jax.lax.broadcasted_iota(jnp.int32, qk.shape, 1)
+            valid = a_iota < prog.n_actions  # (a slice of m has no Triton lowering)
             vote = ((a_iota == first_argmax(qk, valid)[:, None]) & (k < stage)[:, None]).astype(jnp.int32)
             votes = vote if votes is None else votes + vote
         if prog.n_stages > 1:
