@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The fused backend on one GPU: (1) which backend each figure-set variant resolves to here
-# (scripts/bench/fused_coverage.py; backend auto must give fused), (2) µs per learner step at
+# and of the paper's and the authors' long-run configs (configs/paper, configs/authors; COVERAGE=
+# other paths) (scripts/bench/fused_coverage.py; backend auto must give fused), (2) µs per learner step at
 # 20 seeds, fused beside XLA in one process, for MC3D/MC4D/Swimmer3/Swimmer6 x Q/IDRRL (+ MC3D
 # DRRL), compile times and MC3D Q agent-steps/s at 1 ... 16,384 seeds
 # (scripts/bench/learner_step.py), (3) the demonstrations of the figure set collected into the
@@ -33,7 +34,9 @@ stamp() { echo "$1 $(( $(date +%s) - T0 ))" >> "$OUT/wall.txt"; }
 : > "$OUT/wall.txt"
 export JAX_PLATFORMS=$GPU
 stamp start
-timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1
+# shellcheck disable=SC2086  # COVERAGE is a list of paths
+timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" ${COVERAGE:-configs/paper/*.yaml configs/authors/*.yaml} \
+  --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1
 stamp coverage_done
 [ -z "${SKIP_BENCH:-}" ] && timeout "$(left)" python3 scripts/bench/learner_step.py --out "$OUT/learner_step.json" --cases "$CASES" \
   --algos "$ALGOS" --seeds "$SEEDS" --steps "$STEPS" --repeats "$REPEATS" --scaling "$SCALING" \
