@@ -35,26 +35,30 @@ def test_cmac_tilings_are_table5s(coder):
 
 def test_cmac_step_is_alpha_over_active_tiles_and_bootstraps_unless_terminal(coder):
     ln = learners.cmac(coder, A, 0.125, 1.0, 1e-4)
-    learn, act = jax.jit(ln.learn), jax.jit(ln.act)
-    lp = learners.cmac_init(coder, N, A)
-    s, s2 = _obs(0), _obs(1)
-    q_of = jax.jit(lambda lp, k, o: jnp.sum(lp["q"][k][coder.active_tiles(o)], axis=0))
-    lp1 = learn(lp, 2, s, 1, 4.0, s2, True, True)
-    assert float(q_of(lp1, 2, s)[1]) == pytest.approx(0.125 * 4.0, rel=1e-5)  # 416 tiles x α/416 x δ
-    assert float(jnp.abs(lp1["q"][:2]).sum()) == 0.0  # other keepers untouched
-    assert float(jnp.abs(lp1["q"][2][:, [0, 2]]).sum()) == 0.0  # other actions untouched
-    # s2 shares some 1-D tiles with s: Q(s', 1) at s' = s2 moves by α δ from where generalisation put it,
-    # with δ = r + max_a Q(s, a) - Q(s', 1) (bootstrapped: not terminal)
-    before, boot = float(q_of(lp1, 2, s2)[1]), float(q_of(lp1, 2, s).max())
-    lp2 = learn(lp1, 2, s2, 1, 1.0, s, False, True)
-    assert float(q_of(lp2, 2, s2)[1]) == pytest.approx(before + 0.125 * (1.0 + boot - before), rel=1e-4)
-    end = learn(lp1, 2, s2, 1, 1.0, s, True, True)  # terminal: no bootstrap
-    assert float(q_of(end, 2, s2)[1]) == pytest.approx(before + 0.125 * (1.0 - before), rel=1e-4)
-    same = learn(lp1, 2, s2, 1, 1.0, s, False, False)  # masked: no change
-    np.testing.assert_array_equal(np.asarray(same["q"]), np.asarray(lp1["q"]))
-    assert int(act(lp2, 2, jax.random.PRNGKey(0), s, 0, 0.0)) == 1  # greedy
-    acts = {int(act(lp2, 2, jax.random.PRNGKey(i), s, 0, 1.0)) for i in range(40)}
-    assert acts == {0, 1, 2}  # explore = 1: uniform
+    q_of = lambda lp, k, o: jnp.sum(lp["q"][k][coder.active_tiles(o)], axis=0)
+
+    @jax.jit
+    def scenario(lp, s, s2):  # one compile for the whole story
+        lp1 = ln.learn(lp, 2, s, 1, 4.0, s2, True, True)
+        lp2 = ln.learn(lp1, 2, s2, 1, 1.0, s, False, True)
+        end = ln.learn(lp1, 2, s2, 1, 1.0, s, True, True)
+        same = ln.learn(lp1, 2, s2, 1, 1.0, s, False, False)
+        greedy = ln.act(lp2, 2, jax.random.PRNGKey(0), s, 0, 0.0)
+        explore = jax.vmap(lambda k: ln.act(lp2, 2, k, s, 0, 1.0))(jax.random.split(jax.random.PRNGKey(1), 40))
+        qs = [q_of(lp1, 2, s), q_of(lp1, 2, s2), q_of(lp2, 2, s2), q_of(end, 2, s2)]
+        return lp1["q"], same["q"], qs, greedy, explore
+
+    q1, same, (q1_s, q1_s2, q2_s2, qe_s2), greedy, explore = scenario(learners.cmac_init(coder, N, A), _obs(0), _obs(1))
+    assert float(q1_s[1]) == pytest.approx(0.125 * 4.0, rel=1e-5)  # 416 tiles x α/416 x δ
+    assert float(jnp.abs(q1[:2]).sum()) == 0.0  # other keepers untouched
+    assert float(jnp.abs(q1[2][:, [0, 2]]).sum()) == 0.0  # other actions untouched
+    # s2 shares some 1-D tiles with s: Q(s', 1) at s' = s2 moves by α δ from where generalisation
+    # put it, δ = r + max_a Q(s, a) - Q(s', 1) (bootstrapped: not terminal)
+    before, boot = float(q1_s2[1]), float(q1_s.max())
+    assert float(q2_s2[1]) == pytest.approx(before + 0.125 * (1.0 + boot - before), rel=1e-4)
+    assert float(qe_s2[1]) == pytest.approx(before + 0.125 * (1.0 - before), rel=1e-4)  # terminal
+    np.testing.assert_array_equal(np.asarray(same), np.asarray(q1))  # masked: no change
+    assert int(greedy) == 1 and set(np.asarray(explore).tolist()) == {0, 1, 2}  # explore = 1: uniform
 
 
 def test_vqql_updates_the_cell_of_the_nearest_standardised_centroid():
