@@ -57,8 +57,8 @@ def _returns(carry) -> tuple[int, float]:
     return int(vals.size), float(vals.mean()) if vals.size else float("nan")
 
 
-def _env(v):
-    env, params = envs_mjx.make(v.env_name, **v.env_static)
+def _env(v, **env_over):
+    env, params = envs_mjx.make(v.env_name, **dict(v.env_static, **env_over))
     return env, (params.replace(**v.env_params) if v.env_params else params)
 
 
@@ -91,13 +91,13 @@ def _time(update, carry, repeats: int) -> tuple[list, object]:
     return times, carry
 
 
-def measure(v, backend: str, seeds: int, steps: int, repeats: int, stages=("first",), **over) -> list[dict]:
+def measure(v, backend: str, seeds: int, steps: int, repeats: int, stages=("first",), env_over=None, **over):
     """Rows (one per IDRRL start stage in ``stages``): the vmapped update's compile time (once)
-    and µs per step at ``seeds`` learners."""
-    env, params = _env(v)
+    and µs per step at ``seeds`` learners; ``env_over``/``over``: env static / static overrides."""
+    env, params = _env(v, **(env_over or {}))
     static = _static(v, backend, steps, repeats, **over)
     row = {"env": v.env_name, "algo": v.algo, "variant": v.name, "backend": backend, "seeds": seeds, "steps": steps}
-    row.update(over)
+    row.update(over, **(env_over or {}))
     try:
         trainer = get_algorithm(v.algo).make_trainer(static, env)
     except ConfigError as err:  # the fused kernel does not cover this config
@@ -177,7 +177,8 @@ def write(a, doc: dict) -> None:
         "command": "scripts/bench/learner_step.py "
         + f"--cases {a.cases} --algos {a.algos} --seeds {a.seeds} --steps {a.steps} --repeats {a.repeats}"
         + (f" --scaling {a.scaling} --scaling-steps {a.scaling_steps}" if a.scaling else "")
-        + (" --check" if a.check else ""),
+        + (" --check" if a.check else "")
+        + (" --ablate" if a.ablate else ""),
     }
     with open(a.out, "w") as f:
         json.dump(dict(head, **doc), f, indent=1)
@@ -216,6 +217,7 @@ def main():
     ap.add_argument("--scaling", default="", help="comma-separated seed counts for MC3D Q agent-steps/s")
     ap.add_argument("--scaling-steps", type=int, default=2000)
     ap.add_argument("--check", action="store_true", help="also compare the kernel with its reference per case")
+    ap.add_argument("--ablate", action="store_true", help="Swimmer6 Q fused with 1 Euler substep and/or 8 tilings")
     a = ap.parse_args()
     doc = {"results": [], "scaling": [], "fused_check": []}
     for case in a.cases.split(","):
@@ -231,6 +233,13 @@ def main():
         for backend in a.backends.split(","):
             doc["scaling"] += _rows(measure, v, backend, n, a.scaling_steps, a.repeats, table_size=4096)
             write(a, doc)
+    for env_over, over in (
+        (({"n_substeps": 1}, {}), ({}, {"n_tilings": 8}), ({"n_substeps": 1}, {"n_tilings": 8})) if a.ablate else ()
+    ):  # what a Swimmer6 step's time is made of
+        doc["ablation"] = doc.get("ablation", [])
+        doc["ablation"] += _rows(measure, _variant("swimmer6", "q"), "fused", a.seeds, a.steps, a.repeats,
+                                 env_over=env_over, **over)  # fmt: skip
+        write(a, doc)
     for case in a.cases.split(",") if a.check else ():  # after every timing: a slow check cannot cost one
         doc["fused_check"] += [dict(r, case=case) for r in _rows(check, _variant(case, "q"))]
         write(a, doc)

@@ -40,7 +40,7 @@ timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" ${COVERAGE:
 stamp coverage_done
 [ -z "${SKIP_BENCH:-}" ] && timeout "$(left)" python3 scripts/bench/learner_step.py --out "$OUT/learner_step.json" --cases "$CASES" \
   --algos "$ALGOS" --seeds "$SEEDS" --steps "$STEPS" --repeats "$REPEATS" --scaling "$SCALING" \
-  --scaling-steps "$SCALING_STEPS" --check > "$OUT/logs/learner_step.log" 2>&1
+  --scaling-steps "$SCALING_STEPS" --check --ablate > "$OUT/logs/learner_step.log" 2>&1
 echo "learner_step rc=$?" >> "$OUT/jobs.txt"
 stamp bench_done
 if [ -z "${SKIP_FIGURES:-}" ]; then
