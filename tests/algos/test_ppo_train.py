@@ -138,20 +138,22 @@ def test_bad_static_config_names_the_key(static, key):
 
 
 @pytest.mark.slow
-def test_reward_normalisation_and_snapshots_in_training():
+def test_reward_normalisation_and_snapshots_in_training(tiny):
     """normalize_reward changes what the learner sees, not the logged (raw) returns; the last
     snapshot slot holds the final policy when snapshot_every divides the updates."""
-    env, params = envs_mjx.make("PointMass1D")
-    static = dict(TINY, total_steps=512, normalize_reward=True, snapshot_every=2)
+    env, params, _, plain = tiny
+    params = params.replace(max_steps=30)  # episodes end at steps 30 and 60 of the first rollout
+    static = dict(TINY, normalize_reward=True, snapshot_every=1)
     carry, m = jax.jit(ppo.make_train(static, env))(jax.random.PRNGKey(0), _hp(), params)
-    _, m_raw = jax.jit(ppo.make_train(dict(TINY, total_steps=512), env))(jax.random.PRNGKey(0), _hp(), params)
-    assert float(carry.ret_norm.stats.count) == pytest.approx(512 + 1e-4)  # one update per env step
-    # the first rollout is the same (same keys, same initial policy): same raw episode returns
-    assert float(m["episode_return"][0]) == pytest.approx(float(m_raw["episode_return"][0]), rel=1e-5)
+    _, m_raw = plain(jax.random.PRNGKey(0), _hp(), params)
+    assert float(carry.ret_norm.stats.count) == pytest.approx(256 + 1e-4)  # one update per env step
+    assert float(carry.ret_norm.stats.var) != 1.0
+    # the first rollout is the same (same keys, same initial policy): the same raw returns
+    np.testing.assert_array_equal(np.asarray(m["episode_return"][:4]), np.asarray(m_raw["episode_return"][:4]))
     snaps = ppo.snapshot_policies(carry, ppo.net_config(static, env))
-    assert ppo.snapshot_steps(2, 4, 128) == [0, 256, 512]
+    assert ppo.snapshot_steps(1, 2, 128) == [0, 128, 256]
     for got, want in zip(jax.tree_util.tree_leaves(snaps.net), jax.tree_util.tree_leaves(carry.params["policy"])):
         assert got.shape[0] == 3
         np.testing.assert_array_equal(np.asarray(got[-1]), np.asarray(want))
     with pytest.raises(ValueError, match="snapshot_every"):
-        ppo.snapshot_policies(jax.jit(ppo.make_train(TINY, env))(jax.random.PRNGKey(0), _hp(), params)[0], None)
+        ppo.snapshot_policies(carry.replace(snapshots=None), None)
