@@ -10,6 +10,8 @@ description: >-
 seeds: 5
 dofs: [2, 3, 4, 5, 6]
 regimes: [none, one, good, all, bad, robot_robot, more_info]
+# the model and evaluation its CPU results were made with (docs/results/hrc_cpu_250k.md)
+env: {robot: mocap}
 ppo:
   # baselines ppo2 MuJoCo settings (§4.2.4): 2,048-step batch, 32 minibatches of 64,
   # 10 epochs, lr 3e-4 annealed. The batch is 64 envs x 32 steps rather than 1 x 2,048 so
@@ -18,5 +20,5 @@ ppo:
            hidden: [64, 64, 64], max_episodes: 20000, n_eval_episodes: 0}
   hparams: {lr: 0.0003, gamma: 0.99, gae_lambda: 0.95, clip_eps: 0.2, ent_coef: 0.0, vf_coef: 0.5,
             max_grad_norm: 0.5}
-eval: {n_p: 10, n_d: 10, trials: 5, v: 1.0, seed: 0}
+eval: {n_p: 10, n_d: 10, trials: 5, v: 1.0, seed: 0, v_extra: []}
 run: {chunks: 8, plots: true}
