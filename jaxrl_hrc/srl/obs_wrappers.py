@@ -60,20 +60,26 @@ class _ObsView:
 
 
 class FrozenEncoder(_ObsView):
-    """Observations = learned states [state_dim] of the pixel env's images."""
+    """Observations = learned states [state_dim] of the pixel env's images.
 
-    def __init__(self, env, net: SRLNet, srl: SRLParams):
+    ``traced=True``: the weights are in the env params (``EncodedParams``), so learners of one
+    program may each see another representation. ``traced=False``: ``srl`` is a constant of the
+    program and the env params are the pixel env's; every learner shares the one encoder, whose
+    convolutions then batch over all learners' envs (batched weights would make them grouped).
+    """
+
+    def __init__(self, env, net: SRLNet, srl: SRLParams, traced: bool = True):
         super().__init__(env)
-        self.net, self._srl = net, srl
+        self.net, self._srl, self.traced = net, srl, traced
 
-    def default_params(self) -> EncodedParams:
-        return EncodedParams(self.env.default_params(), self._srl)
+    def default_params(self):
+        return EncodedParams(self.env.default_params(), self._srl) if self.traced else self.env.default_params()
 
     def _inner(self, params):
-        return params.env
+        return params.env if self.traced else params
 
     def _view(self, obs, params):
-        return embed(self.net, params.srl, obs[None])[0]
+        return embed(self.net, params.srl if self.traced else self._srl, obs[None])[0]
 
     def observation_space(self, params):
         d = self.net.spec.state_dim

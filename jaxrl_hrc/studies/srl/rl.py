@@ -82,9 +82,13 @@ def run_learned(cfg: SRLStudyConfig, task: str, algo: str, net, srl_per_value: l
     SRL seeds' ``SRLParams`` of value v; RL seed s uses SRL seed s mod (number of SRL seeds).
     Returns per value a ``final_figures`` dict over RL seeds, and the program's timing."""
     env, params = make_env(task, cfg.image_size)
-    wrapped = FrozenEncoder(env, net, srl_per_value[0][0])
     s = cfg.rl["seeds"]
-    batch = _stack([EncodedParams(params, srls[i % len(srls)]) for srls in srl_per_value for i in range(s)])
+    shared = len(srl_per_value) == 1 and len(srl_per_value[0]) == 1  # one encoder: a constant of the program
+    wrapped = FrozenEncoder(env, net, srl_per_value[0][0], traced=not shared)
+    if shared:
+        batch = _stack([params] * s)
+    else:
+        batch = _stack([EncodedParams(params, srls[i % len(srls)]) for srls in srl_per_value for i in range(s)])
     static = _static(cfg, algo, int(params.max_steps))
     m, timing = train_batch(algo, wrapped, static, cfg.rl[algo]["hparams"], _keys(cfg, len(srl_per_value)), batch)
     fig = final_figures(m, cfg.rl["final_episodes"])

@@ -3,8 +3,9 @@
 Per task: collect the datasets the table needs (``data``), train the SRL models of every
 value (``representations``), score them, then train each RL algorithm on the frozen
 representations (one program per architecture, ``rl.run_learned``) and on the baselines the
-config names (ground truth, raw pixels). Writes ``OUT/srl.json`` (= the summary) and, with
-``plots``, ``OUT/plots/``; every stage's time is in ``stages_s``.
+config names (ground truth, raw pixels). Writes ``OUT/srl.json`` (= the summary; rewritten with
+``"partial": true`` after every finished run, so a stopped run keeps what it finished) and,
+with ``plots``, ``OUT/plots/``; every stage's time is in ``stages_s``.
 """
 
 from __future__ import annotations
@@ -78,29 +79,28 @@ def _models(cfg: SRLStudyConfig, task: str, n_actions: int, stages: dict):
     return models, dinfo
 
 
-def _task(cfg: SRLStudyConfig, task: str, stages: dict) -> list[dict]:
-    """Every run of one task; without ``srl`` among ``rl.inputs`` only the baselines (no SRL)."""
+def _task(cfg: SRLStudyConfig, task: str, stages: dict, add) -> None:
+    """Every run of one task, each handed to ``add`` when done; without ``srl`` among
+    ``rl.inputs`` only the baselines (no SRL)."""
     env, params = make_env(task, cfg.image_size)
     n_actions = int(env.action_space(params).n)
     learned = "srl" in cfg.rl["inputs"]
     models, dinfo = _models(cfg, task, n_actions, stages) if learned else ({}, {})
-    runs = []
     for algo in cfg.rl["algos"]:
         if learned:
-            runs += _learned_runs(cfg, task, algo, models, dinfo, stages)
+            _learned_runs(cfg, task, algo, models, dinfo, stages, add)
         for kind in (k for k in cfg.rl["inputs"] if k != "srl"):
             fig, timing = rl.run_baseline(cfg, task, algo, kind)
             stages[f"{task}/{algo}_{kind}"] = round(timing["compile_s"] + timing["run_s"], 2)
-            runs.append(_run_entry(task, f"{kind}/{algo}", fig, {"input": kind, "algo": algo, "rl_timing": timing}))
-            _say(f"{task} {kind}/{algo}: final {runs[-1]['final_return_mean']:.1f}")
-    return runs
+            run = _run_entry(task, f"{kind}/{algo}", fig, {"input": kind, "algo": algo, "rl_timing": timing})
+            add(run)
+            _say(f"{task} {kind}/{algo}: final {run['final_return_mean']:.1f}")
 
 
-def _learned_runs(cfg, task, algo, models, dinfo, stages) -> list[dict]:
+def _learned_runs(cfg, task, algo, models, dinfo, stages, add) -> None:
     groups = {}  # same spec -> same architecture -> one RL program
     for v in cfg.values:
         groups.setdefault(models[v][0].spec, []).append(v)
-    runs = []
     for values in groups.values():
         net = models[values[0]][0]
         figs, timing = rl.run_learned(cfg, task, algo, net, [models[v][1] for v in values])
@@ -115,9 +115,9 @@ def _learned_runs(cfg, task, algo, models, dinfo, stages) -> list[dict]:
                 "rl_group": [str(x) for x in values],
                 "dataset": dinfo,
             }
-            runs.append(_run_entry(task, f"{AXIS[cfg.table]}={v}/{algo}", fig, extra))
-            _say(f"{task} {AXIS[cfg.table]}={v}/{algo}: final {runs[-1]['final_return_mean']:.1f}")
-    return runs
+            run = _run_entry(task, f"{AXIS[cfg.table]}={v}/{algo}", fig, extra)
+            add(run)
+            _say(f"{task} {AXIS[cfg.table]}={v}/{algo}: final {run['final_return_mean']:.1f}")
 
 
 def run_srl_study(cfg: SRLStudyConfig, out_dir, show_progress: bool = True) -> dict:
@@ -128,18 +128,27 @@ def run_srl_study(cfg: SRLStudyConfig, out_dir, show_progress: bool = True) -> d
     atomic_write_json(out / "run_info.json", run_info())
     t0 = time.perf_counter()
     stages, runs = {}, []
+
+    def current(partial: bool) -> dict:
+        return {
+            "experiment": cfg.experiment,
+            "device": device_name(),
+            "wall_s": round(time.perf_counter() - t0, 2),
+            "partial": partial,
+            "table": cfg.table,
+            "runs": runs,
+            "claims": table_claims(cfg.table, runs),
+            "stages_s": stages,
+            "config": cfg.resolved(),
+        }
+
+    def add(run):  # every finished run is on disk at once: a run stopped later keeps it
+        runs.append(run)
+        atomic_write_json(out / "srl.json", current(True))
+
     for task in cfg.tasks:
-        runs += _task(cfg, task, stages)
-    summary = {
-        "experiment": cfg.experiment,
-        "device": device_name(),
-        "wall_s": None,
-        "table": cfg.table,
-        "runs": runs,
-        "claims": table_claims(cfg.table, runs),
-        "stages_s": stages,
-        "config": cfg.resolved(),
-    }
+        _task(cfg, task, stages, add)
+    summary = current(False)
     if cfg.plots:
         from jaxrl_hrc.studies.srl.plots import plot_table
 
