@@ -33,13 +33,18 @@ class FusedState(NamedTuple):
 
 
 def _atomic_add(w_ref, interpret: bool, idx, v, m):
-    """Masked atomic add; Pallas' interpreter has no masked atomics, so there the masked-off
-    lanes add 0.0 instead (the same table: w + 0.0 = w)."""
+    """Masked atomic add of ``v`` at ``idx`` [B, T]. Pallas' interpreter has neither masked
+    atomics nor atomics with repeated indices (it writes ``w[idx] + v``, so of two lanes at one
+    slot only the last counts; a shared table's tilings may meet): there each lane is its own
+    add and masked-off lanes add 0.0 (w + 0.0 = w)."""
     from jax.experimental.pallas import triton as pltr
 
-    if m is not None and interpret:
-        v, m = jnp.where(m, v, jnp.float32(0.0)), None
-    pltr.atomic_add(w_ref, (idx,), v, mask=m)
+    if not interpret:
+        pltr.atomic_add(w_ref, (idx,), v, mask=m)
+        return
+    v = v if m is None else jnp.where(m, v, jnp.float32(0.0))
+    for t in range(idx.shape[1]):  # seeds of a block own disjoint rows: no repeats within a lane
+        pltr.atomic_add(w_ref, (idx[:, t],), v[:, t])
 
 
 def _kernel_body(prog: Program, interpret: bool):
