@@ -74,6 +74,7 @@ def no_limits(env):
     env.mj_model = copy.copy(env.mj_model)
     env.mj_model.jnt_limited[:] = 0
     env._mx = mjx.put_model(env.mj_model)
+    env._d0 = mjx.make_data(env.mj_model)  # fewer constraint rows
     return env
 
 
