@@ -33,7 +33,7 @@ variants:
       source: training
       n_states: 300
       seed: 0
-      train_steps: 20000
+      train_steps: 10000
       n_learners: 1
       min_length: 1
       criterion: return

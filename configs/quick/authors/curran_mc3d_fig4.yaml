@@ -36,6 +36,7 @@ variants:
     max_stage_episodes: 3
     strict_threshold: true
     reuse_shaping: -0.1
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 - name: idrrl_random_25k
   algo: idrrl
@@ -66,6 +67,7 @@ variants:
     max_stage_episodes: 3
     strict_threshold: true
     reuse_shaping: -0.1
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 sweep: {seeds: 2}
 run: {chunks: 1, final_window: 5}

@@ -33,7 +33,7 @@ variants:
       source: training
       n_states: 300
       seed: 0
-      train_steps: 20000
+      train_steps: 10000
       n_learners: 1
       min_length: 1
       criterion: return
@@ -53,6 +53,7 @@ variants:
     max_stage_episodes: 3
     strict_threshold: true
     reuse_shaping: -0.1
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 sweep: {seeds: 2}
 run: {chunks: 1, final_window: 5}

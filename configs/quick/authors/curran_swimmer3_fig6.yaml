@@ -62,7 +62,7 @@ variants:
     pca_scale: false
     stage_range: box
     diag_samples: 0
-    dims: [2, 3, 4, 5]
+    dims: [2]
     unchanged_threshold: 0.95
     patience: 1
     min_stage_episodes: 1

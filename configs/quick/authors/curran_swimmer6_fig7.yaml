@@ -62,7 +62,7 @@ variants:
     pca_scale: false
     stage_range: box
     diag_samples: 0
-    dims: [6, 7, 8, 9, 10, 11]
+    dims: [6]
     unchanged_threshold: 0.95
     patience: 1
     min_stage_episodes: 1

@@ -33,12 +33,12 @@ variants:
       source: training
       n_states: 300
       seed: 0
-      train_steps: 20000
-      n_learners: 1
+      train_steps: 40000
+      n_learners: 2
       min_length: 1
-      env_params: {max_steps: 2000, start_mode: 1, goal_reward: 100.0}
-      good_max_length: 2000
-      bad_length: [1, 2000]
+      env_params: {max_steps: 400, start_mode: 1, goal_reward: 100.0}
+      good_max_length: 400
+      bad_length: [1, 400]
       q_static: {n_tilings: 4}
     pca_scale: true
     stage_range: box

@@ -27,13 +27,13 @@ variants:
       source: training
       n_states: 300
       seed: 0
-      train_steps: 20000
-      n_learners: 1
+      train_steps: 40000
+      n_learners: 2
       min_length: 1
-      env_params: {max_steps: 2000, start_mode: 1, goal_reward: 100.0}
+      env_params: {max_steps: 400, start_mode: 1, goal_reward: 100.0}
       q_static: {n_tilings: 4}
-      good_max_length: 2000
-      bad_length: [1, 2000]
+      good_max_length: 400
+      bad_length: [1, 400]
     pca_scale: true
     stage_range: box
     diag_samples: 0
@@ -41,6 +41,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 - name: idrrl_bad
   algo: idrrl
@@ -62,13 +63,13 @@ variants:
       source: training
       n_states: 300
       seed: 0
-      train_steps: 20000
-      n_learners: 1
+      train_steps: 40000
+      n_learners: 2
       min_length: 1
-      env_params: {max_steps: 2000, start_mode: 1, goal_reward: 100.0}
+      env_params: {max_steps: 400, start_mode: 1, goal_reward: 100.0}
       q_static: {n_tilings: 4}
-      good_max_length: 2000
-      bad_length: [1, 2000]
+      good_max_length: 400
+      bad_length: [1, 400]
     pca_scale: true
     stage_range: box
     diag_samples: 0
@@ -76,6 +77,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 - name: idrrl_random
   algo: idrrl
@@ -104,6 +106,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 2}
 run: {chunks: 1, final_window: 5}

@@ -34,6 +34,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 - name: idrrl_random_25k
   algo: idrrl
@@ -62,6 +63,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 2}
 run: {chunks: 1, final_window: 5}

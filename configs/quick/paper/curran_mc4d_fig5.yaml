@@ -33,13 +33,14 @@ variants:
       source: training
       n_states: 300
       seed: 0
-      train_steps: 20000
+      train_steps: 10000
       n_learners: 1
       min_length: 1
       env_params: {max_steps: 2000, start_mode: 1, goal_reward: 100.0}
       q_static: {n_tilings: 4}
-      good_max_length: 2000
-      bad_length: [1, 2000]
+      criterion: return
+      good_min_return: -1000000000.0
+      bad_return: [-1000000000.0, 1000000000.0]
     pca_scale: true
     stage_range: box
     diag_samples: 0
@@ -47,6 +48,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 2}
 run: {chunks: 1, final_window: 5}

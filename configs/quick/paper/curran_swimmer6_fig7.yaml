@@ -57,6 +57,7 @@ variants:
     patience: 1
     min_stage_episodes: 1
     max_stage_episodes: 3
+    dims: [2]
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 sweep: {seeds: 2}
 run: {chunks: 1, final_window: 5}
