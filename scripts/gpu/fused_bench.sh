@@ -17,7 +17,9 @@
 # OUT, LIMIT (seconds), BUNDLE, GPU: see scripts/gpu/common.sh. Sizes (defaults are the full run):
 #   SEEDS=20 STEPS=10000 REPEATS=3 SCALING=1,4,16,64,256,1024,4096,16384 SCALING_STEPS=2000
 #   CASES=mc3d,mc4d,swimmer3,swimmer6 ALGOS=q,idrrl,drrl FIGURES=configs/idrrl_figures.yaml
-#   SKIP_BENCH=1 skips (2), SKIP_FIGURES=1 skips (3) and (4).
+#   CHECK=1 ABLATE=1 (set them empty to skip learner_step.py's --check, --ablate; --check runs on CASES)
+#   SKIP_COVERAGE=1 skips (1), SKIP_BENCH=1 skips (2), SKIP_FIGURES=1 skips (3) and (4); ALGOS=none
+#   with SCALING set runs the scaling rows alone.
 # A CPU dry run with tiny sizes (the kernel in Pallas' interpreter, quick configs):
 #   GPU=cpu SEEDS=2 STEPS=40 REPEATS=1 SCALING=1,4 SCALING_STEPS=20 CASES=mc3d ALGOS=q,idrrl \
 #     FIGURES=configs/quick/idrrl_figures.yaml FIG_MODE=sequential LIMIT=900 OUT=runs/fused_dry \
@@ -28,19 +30,19 @@ set -u
 source scripts/gpu/common.sh
 SEEDS=${SEEDS:-20} STEPS=${STEPS:-10000} REPEATS=${REPEATS:-3}
 SCALING=${SCALING:-1,4,16,64,256,1024,4096,16384} SCALING_STEPS=${SCALING_STEPS:-2000}
-CASES=${CASES:-mc3d,mc4d,swimmer3,swimmer6} ALGOS=${ALGOS:-q,idrrl,drrl}
+CASES=${CASES:-mc3d,mc4d,swimmer3,swimmer6} ALGOS=${ALGOS:-q,idrrl,drrl} CHECK=${CHECK-1} ABLATE=${ABLATE-1}
 FIGURES=${FIGURES:-configs/idrrl_figures.yaml}
 stamp() { echo "$1 $(( $(date +%s) - T0 ))" >> "$OUT/wall.txt"; }
 : > "$OUT/wall.txt"
 export JAX_PLATFORMS=$GPU
 stamp start
 # shellcheck disable=SC2086  # COVERAGE is a list of paths
-timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" ${COVERAGE:-configs/paper/*.yaml configs/authors/*.yaml} \
-  --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1
+[ -z "${SKIP_COVERAGE:-}" ] && timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" \
+  ${COVERAGE:-configs/paper/*.yaml configs/authors/*.yaml} --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1
 stamp coverage_done
 [ -z "${SKIP_BENCH:-}" ] && timeout "$(left)" python3 scripts/bench/learner_step.py --out "$OUT/learner_step.json" --cases "$CASES" \
   --algos "$ALGOS" --seeds "$SEEDS" --steps "$STEPS" --repeats "$REPEATS" --scaling "$SCALING" \
-  --scaling-steps "$SCALING_STEPS" --check --ablate > "$OUT/logs/learner_step.log" 2>&1
+  --scaling-steps "$SCALING_STEPS" ${CHECK:+--check} ${ABLATE:+--ablate} > "$OUT/logs/learner_step.log" 2>&1
 echo "learner_step rc=$?" >> "$OUT/jobs.txt"
 stamp bench_done
 if [ -z "${SKIP_FIGURES:-}" ]; then
