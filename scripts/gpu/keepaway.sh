@@ -6,7 +6,9 @@
 # about a minute and a half; §7 used one game), with wall-clock caps on the two learning phases:
 # the value-based methods and the benchmarks stop after the curve point that passes TD_WALL
 # seconds, evolution after the generation that passes EVO_WALL, and the summary states the
-# hours of play each reached (a prefix of §7's length when a cap binds). (3) With G1_WALL > 0,
+# hours of play each reached (a prefix of §7's length when a cap binds). SINGLE (default cmac;
+# empty for none) names TD variants that the same program also trains with §7's one game per
+# run (`<name>_1game`, 1 / GAMES_PER_RUN of the hours). SWEEP=0 skips (1). (3) With G1_WALL > 0,
 # the value-based methods again with §7's single game per run, for G1_WALL seconds (a prefix),
 # into $OUT/comparison_g1.
 #
@@ -35,14 +37,18 @@ CONFIG=${CONFIG:-configs/keepaway.yaml}
 TD_WALL=${TD_WALL:-150}
 EVO_WALL=${EVO_WALL:-60}
 GAMES_PER_RUN=${GAMES_PER_RUN:-8}
+SINGLE=${SINGLE-cmac}  # TD variants also run with §7's one game per run, in the same program
 G1_WALL=${G1_WALL:-0}
-ALL=0-$(( $(nproc) - 1 ))
-job sweep "$ALL" "$GPU" python3 scripts/bench/keepaway.py --policies hand_coded \
-  --batches "${SWEEP_BATCHES:-1,16,256,1024,4096,16384}" --cycles "${SWEEP_CYCLES:-2000}" --out "$OUT/keepaway_sweep.json"
-wait
+ALL=${CORES:-0-$(( $(nproc) - 1 ))}  # CORES: the host cores to pin the one process to
+if [ "${SWEEP:-1}" != 0 ]; then  # SWEEP=0: no speed sweep (e.g. on a card shared with other jobs)
+  job sweep "$ALL" "$GPU" python3 scripts/bench/keepaway.py --policies hand_coded \
+    --batches "${SWEEP_BATCHES:-1,16,256,1024,4096,16384}" --cycles "${SWEEP_CYCLES:-2000}" --out "$OUT/keepaway_sweep.json"
+  wait
+fi
 # shellcheck disable=SC2086  # SET is a list of --set options
 job comparison "$ALL" "$GPU" python3 -m jaxrl_hrc.engine.cli run "$CONFIG" --out "$OUT/comparison" \
-  --set games_per_run="$GAMES_PER_RUN" --set max_wall_s="$TD_WALL" --set evolution.max_wall_s="$EVO_WALL" $SKIP ${SET:-}
+  --set games_per_run="$GAMES_PER_RUN" --set "single_game=[$SINGLE]" --set max_wall_s="$TD_WALL" \
+  --set evolution.max_wall_s="$EVO_WALL" $SKIP ${SET:-}
 wait
 if [ "$G1_WALL" != 0 ]; then  # §7's single game per run, the value-based methods, as far as G1_WALL goes
   G1_VARIANTS="[cmac,vqql,srl2_m5,srl2_j48]"; [ -n "$SKIP" ] && G1_VARIANTS="[cmac,vqql]"

@@ -109,16 +109,21 @@ def test_study_end_to_end_writes_the_summary_curves_and_figures(tmp_path):
         "evolution.population=4",
         "evolution.n_elite=1",
         "evolution.episodes=1",
+        "games_per_run=2",
+        "single_game=[cmac]",
     ]
     summary = run_config("configs/quick/keepaway.yaml", tmp_path, overrides=overrides, show_progress=False)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
-    assert [r["variant"] for r in on_disk["runs"]] == ["always_hold", "cmac", "vqql", "srl2_j48", "evolution"]
+    names = ["always_hold", "cmac", "vqql", "srl2_j48", "evolution", "cmac_1game"]
+    assert [r["variant"] for r in on_disk["runs"]] == names
     assert on_disk["runs"] == json.loads(json.dumps(summary["runs"]))
     for r in on_disk["runs"]:
         assert r["n_seeds"] == 2 and 1.0 < r["final_return_mean"] < 60.0  # seconds per episode
-        assert r["extra"]["hours_trained"] >= 0.02 - 1e-9
+        want = 0.01 if r["variant"] == "cmac_1game" else 0.02  # one game of two: half the play
+        assert r["extra"]["hours_trained"] >= want - 1e-9
     curves = json.loads((tmp_path / "curves.json").read_text())["curves"]
     assert np.shape(curves["cmac"]["duration"]) == (2, 2)
+    np.testing.assert_allclose(curves["cmac_1game"]["hours"], np.asarray(curves["cmac"]["hours"]) / 2)
     assert np.shape(curves["vqql"]["duration"])[0] == 2 and curves["vqql"]["hours"][-1] > curves["cmac"]["hours"][-1]
     pngs = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))
     assert pngs == ["fig13_vqql.png", "fig14_cmac.png", "fig15_srl2.png", "fig16_evolution.png", "fig17_summary.png"]

@@ -24,6 +24,7 @@ from jaxrl_hrc.core.schema import ConfigError, Field, validate
 from jaxrl_hrc.studies.keepaway.evolve import SELECTIONS
 
 VARIANTS = ("random", "always_hold", "hand_coded", "cmac", "vqql", "srl2_m5", "srl2_j48", "evolution")
+TD = ("cmac", "vqql", "srl2_m5", "srl2_j48")
 TOP = {
     "kind": Field(str, "keepaway", choices=("keepaway",), doc="config kind (jaxrl_hrc.engine.runner)"),
     "experiment": Field(str, "keepaway"),
@@ -40,6 +41,7 @@ TOP = {
     "games_per_run": Field(
         int, 1, min=1, max=4096, doc="parallel games feeding each run's learners (1: §7's single game)"
     ),
+    "single_game": Field(list, [], item_type=str, doc="TD variants rerun as <name>_1game with one game per run"),
     "plots": Field(bool, True),
     "td": Field(dict, {}, doc="alpha, gamma, anneal of the value-based methods (§7.1)"),
     "cmac": Field(dict, {}),
@@ -103,6 +105,10 @@ def parse(raw) -> dict:
             raise ConfigError(f"variants.{i}: {v!r} is not allowed; allowed: {', '.join(VARIANTS)}")
     if not cfg["variants"] or len(set(cfg["variants"])) != len(cfg["variants"]):
         raise ConfigError(f"variants: expected distinct names from {', '.join(VARIANTS)}, got {cfg['variants']}")
+    for i, v in enumerate(cfg["single_game"]):
+        if v not in TD or v not in cfg["variants"]:
+            allowed = ", ".join(x for x in TD if x in cfg["variants"]) or "(none: no TD variant)"
+            raise ConfigError(f"single_game.{i}: {v!r} is not allowed; allowed: {allowed}")
     if cfg["final_points"] > cfg["curve_points"]:
         raise ConfigError(
             f"final_points: expected at most curve_points={cfg['curve_points']}, got {cfg['final_points']}"

@@ -13,12 +13,19 @@ from pathlib import Path
 import numpy as np
 
 FIGURES = {
-    "fig13_vqql.png": ("VQQL (García et al. Fig. 13)", ["vqql"]),
-    "fig14_cmac.png": ("CMAC-QL (Fig. 14)", ["cmac"]),
-    "fig15_srl2.png": ("2SRL (Fig. 15)", ["srl2_m5", "srl2_j48"]),
+    "fig13_vqql.png": ("VQQL (García et al. Fig. 13)", ["vqql", "vqql_1game"]),
+    "fig14_cmac.png": ("CMAC-QL (Fig. 14)", ["cmac", "cmac_1game"]),
+    "fig15_srl2.png": ("2SRL (Fig. 15)", ["srl2_m5", "srl2_j48", "srl2_m5_1game", "srl2_j48_1game"]),
     "fig16_evolution.png": ("Evolutionary RL (Fig. 16)", ["evolution"]),
 }
-LABELS = {"srl2_m5": "2SRL, M5-like tree", "srl2_j48": "2SRL, J48-like tree (88 classes)"}
+LABELS = {
+    "srl2_m5": "2SRL, M5-like tree",
+    "srl2_j48": "2SRL, J48-like tree (88 classes)",
+    "cmac_1game": "CMAC-QL, one game per run (as §7)",
+    "vqql_1game": "VQQL, one game per run (as §7)",
+    "srl2_m5_1game": "2SRL M5-like, one game per run",
+    "srl2_j48_1game": "2SRL J48-like, one game per run",
+}
 
 
 def _plt():
@@ -48,7 +55,7 @@ def runs_figure(curves: dict, title: str, names: list, path: Path) -> bool:
         for row in d:
             ax.plot(h, row, lw=0.7, alpha=0.5)
         ax.plot(h, np.nanmean(d, 0), "k", lw=2, label=f"mean of {len(d)} runs")
-        ax.set_title(LABELS.get(name, title))
+        ax.set_title(LABELS.get(name, title.split(" (")[0]))
         _axes_labels(ax)
         ax.legend(loc="upper left")
     fig.suptitle(title)

@@ -4,7 +4,9 @@ Order: (1) random play per run (VQQL's and 2SRL's experience, ``explore.hours``;
 counts toward those methods' training time and its episodes toward their annealing);
 (2) VQQL's codebooks and replay pass, 2SRL's ISQL trees on the host (scikit-learn);
 (3) the benchmarks, CMAC-QL, VQQL and both 2SRL variants learning in lockstep for ``hours``
-(one program: the server cycle vmapped over all their games); (4) evolution for
+(one program: the server cycle vmapped over all their games; each run's learners fed by
+``games_per_run`` games, and the ``single_game`` variants again as ``<name>_1game`` with §7's
+one game per run, for the same number of cycles: 1 / games_per_run of the hours); (4) evolution for
 ``evolution.hours``. Writes ``curves.json`` (every run's curve), ``summary.json`` (the
 summary format; ``final_return_mean`` is the mean episode duration in seconds over the last
 ``final_points`` curve points) and ``plots/fig13..fig17`` (``plots``).
@@ -24,7 +26,7 @@ from jaxrl_hrc.engine.store.atomic import atomic_write_json
 from jaxrl_hrc.engine.store.run_info import device_name, run_info
 from jaxrl_hrc.studies.keepaway import evolve, learners, phases
 
-TD = ("cmac", "vqql", "srl2_m5", "srl2_j48")
+SINGLE = "_1game"  # suffix of a TD variant rerun with §7's one game per run (``single_game``)
 
 
 def _say(show: bool):
@@ -55,7 +57,7 @@ def build_variants(env, params, cfg, key, say):
     n_act = env.n_keepers
     names = [v for v in cfg["variants"] if v != "evolution"]
     out, pre = [], None
-    if any(v in names for v in ("vqql", "srl2_m5", "srl2_j48")):
+    if any(v in names + cfg["single_game"] for v in ("vqql", "srl2_m5", "srl2_j48")):
         ex = cfg["explore"]
         key, k = jax.random.split(key)
         n_pts = max(1, round(cfg["curve_points"] * ex["hours"] / cfg["hours"]))
@@ -67,15 +69,20 @@ def build_variants(env, params, cfg, key, say):
                 f"random play: {hours_ex:.3f} h per run, tuples per keeper {np.asarray(buf['n']).min()}..{np.asarray(buf['n']).max()}"
             )
     zeros = np.zeros(runs, np.int64)
-    for name in names:
-        if name in learners.BENCHMARKS:
-            out.append((name, learners.benchmark(name, env.n_keepers, params), {}, zeros, 0.0, None))
-        elif name == "cmac":
+    made = {}  # a single-game rerun reuses its variant's codebooks / trees
+    for name in names + [f"{n}{SINGLE}" for n in cfg["single_game"]]:
+        base = name.removesuffix(SINGLE)
+        if base in made:
+            out.append((name, *made[base][1:]))
+            continue
+        if base in learners.BENCHMARKS:
+            out.append((name, learners.benchmark(base, env.n_keepers, params), {}, zeros, 0.0, None))
+        elif base == "cmac":
             c = cfg["cmac"]
             coder = learners.cmac_coder(env.n_keepers, env.n_takers, params.region_length, params.region_width, **c)
             lp = _stack(learners.cmac_init(coder, env.n_keepers, n_act), runs)
             out.append((name, learners.cmac(coder, n_act, a, g, an), lp, zeros, 0.0, None))
-        elif name == "vqql":
+        elif base == "vqql":
             v = cfg["vqql"]
             key, k = jax.random.split(key)
             lp = phases.vqql_params(k, buf, v["n_centroids"], n_act, v["kmeans_iters"])
@@ -84,11 +91,12 @@ def build_variants(env, params, cfg, key, say):
                 lp = phases.replay(learner, lp, buf)
             out.append((name, learner, lp, pre["episodes"], pre["hours"], pre))
         else:
-            kind = name.split("_")[1]
+            kind = base.split("_")[1]
             lp, leaves = phases.srl2_params(buf, kind, n_act, cfg["srl2"], g, say)
             if say:
                 say(f"{name}: leaves per tree {leaves.min()}..{leaves.max()}")
             out.append((name, learners.srl2(name, a, g, an), lp, pre["episodes"], pre["hours"], pre))
+        made[base] = out[-1]
     return out
 
 
@@ -149,23 +157,28 @@ def run(cfg: dict, out_dir, show_progress: bool = True) -> dict:
     if variants:
         per = cfg["games_per_run"]
         cycles = phases.cycles_for(cfg["hours"] / per, cfg["curve_points"])  # per game
-        quads = [(v[1], v[2], v[3], per) for v in variants]
+        pers = [1 if v[0].endswith(SINGLE) else per for v in variants]
+        quads = [(v[1], v[2], v[3], p) for v, p in zip(variants, pers)]
         _, dsum, cnt, _, wall = phases.run_curves(
             env, params, k_td, quads, cfg["curve_points"], cycles, cfg["max_wall_s"], say
         )
-        hpp = cycles * per / phases.CYCLES_PER_HOUR  # a run's hours of play per curve point
         timing["td_phase"] = {
             "wall_s": wall,
             "cycles_per_game": int(dsum.shape[0] * cycles),
             "games": int(dsum.shape[1]),
             "games_per_run": per,
         }
-        by_run = lambda x: x.reshape(x.shape[0], -1, per).sum(-1)  # [points, runs]
-        for i, (name, _, _, _, off, pre) in enumerate(variants):
-            sl = slice(i * runs * per, (i + 1) * runs * per)
+        start = 0
+        for (name, _, _, _, off, pre), p in zip(variants, pers):
+            sl = slice(start, start + runs * p)
+            start += runs * p
+            by_run = lambda x, p=p: x.reshape(x.shape[0], -1, p).sum(-1)  # [points, runs]
+            hpp = cycles * p / phases.CYCLES_PER_HOUR  # a run's hours of play per curve point
             hours, dur, ds, cn = curve(by_run(dsum[:, sl]), by_run(cnt[:, sl]), hpp, off, pre)
             curves[name] = {"hours": hours.tolist(), "duration": dur.tolist()}
-            entries.append(summarize_runs(name, env.name, hours, dur, ds, cn, cfg["final_points"]))
+            entries.append(
+                summarize_runs(name, env.name, hours, dur, ds, cn, cfg["final_points"], {"games_per_run": p})
+            )
     if "evolution" in cfg["variants"]:
         res = evolve.run_generations(env, params, cfg, k_evo, runs, cfg["evolution"]["hours"], say)
         hours, dur = res["hours"].mean(0), res["duration"]
@@ -185,7 +198,7 @@ def run(cfg: dict, out_dir, show_progress: bool = True) -> dict:
         from jaxrl_hrc.studies.keepaway import plots
 
         plots.write_figures(curves, out / "plots")
-    order = {v: i for i, v in enumerate(cfg["variants"])}
+    order = {v: i for i, v in enumerate(cfg["variants"] + [f"{n}{SINGLE}" for n in cfg["single_game"]])}
     entries.sort(key=lambda e: order[e["variant"]])
     wall = round(time.perf_counter() - t0, 3)
     return {"experiment": cfg["experiment"], "device": device_name(), "wall_s": wall, "timing": timing, "runs": entries}
