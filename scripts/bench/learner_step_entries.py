@@ -7,9 +7,18 @@ steps per second), so the table's ratio is fused / XLA throughput. IDRRL is time
 first stage and from its last (every frozen stage read): the entry is the last stage (the
 heavier one, where a long run spends most of its steps), the first stage's numbers are in
 ``us_per_step_first_stage`` / ``peer_us_per_step_first_stage``.
+
+    PYTHONPATH=. python3 scripts/bench/learner_step_entries.py RUN/learner_step.json [RUN2/...] \
+        [--raw docs/results/raw/learner_step.json] [--into docs/results/benchmarks.json]
+
+merges runs (rows tagged ``run``) into the raw file and updates only these entries.
 """
 
 from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
 
 ALGO_TAG = {"qlearning": "q", "drrl": "drrl", "idrrl": "idrrl"}
 
@@ -80,3 +89,46 @@ def learner_step_entries(ls: dict, entry) -> list[dict]:
             e.update(us_per_step_first_stage=first[0], peer_us_per_step_first_stage=first[1])
         out.append(dict(e, device=ls["device"], date=ls.get("date")))
     return out
+
+
+def merge(paths: list[str]) -> dict:
+    """One raw file from several learner_step.py runs on one kind of card: their rows, each
+    tagged with its run's index (``run``), and the runs' commands, dates and versions."""
+    docs = [json.loads(Path(p).read_text()) for p in paths]
+    devices = {d["device"] for d in docs}
+    if len(devices) != 1:
+        raise ValueError(f"runs on different cards: {sorted(devices)}")
+    out = {k: docs[-1][k] for k in ("device", "date", "versions")}
+    out["command"] = " ; ".join(d["command"] for d in docs)
+    out["runs"] = [{k: d.get(k) for k in ("command", "date", "versions")} for d in docs]
+    for key in ("results", "scaling", "ablation", "fused_check"):
+        out[key] = [dict(r, run=i) for i, d in enumerate(docs) for r in d.get(key, [])]
+    return out
+
+
+def main(argv=None) -> int:
+    """Merge raw files into ``--raw`` and write their entries into ``--into`` (only the
+    ``learner_step_*`` entries that have an XLA peer in the same run; the others are kept)."""
+    from jaxrl_hrc.engine.store.atomic import atomic_write_json
+    from scripts.bench.collect_entries import _measured
+    from scripts.bench.timing import entry as _entry
+
+    ap = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", help="learner_step.json files of one card kind")
+    ap.add_argument("--raw", default="docs/results/raw/learner_step.json")
+    ap.add_argument("--into", default="docs/results/benchmarks.json")
+    a = ap.parse_args(argv)
+    ls = merge(a.runs)
+    Path(a.raw).write_text(json.dumps(ls, indent=1) + "\n")
+    doc = json.loads(Path(a.into).read_text())
+    new = [e for e in learner_step_entries(ls, lambda src, *x, **k: {**_entry(*x, **k), **_measured(src)}) if e["peer"]]
+    names = {e["name"] for e in new}
+    doc["entries"] = [e for e in doc["entries"] if e["name"] not in names] + new
+    atomic_write_json(a.into, doc)  # as run_all.py writes it
+    for e in new:
+        print(e["name"], e["us_per_step"], e["peer_us_per_step"])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
