@@ -14,7 +14,8 @@
 # run: HRC_CONFIG=configs/quick/hrc_suite.yaml GPU=cpu). HRC_SET='{"env": {"robot": "fetch"},
 # "seeds": 3}' merges top-level keys (one level deep) into the config of every process and of the
 # assembly (the merged config is $OUT/parts/hrc_all.yaml). HRC_PARTS='{"A": [[4], ["none"]]}'
-# picks other processes (letters A-Z, each [[DOF, ...], [regime, ...]]).
+# picks other processes (letters A-Z, each [[DOF, ...], [regime, ...]]; a process trains its
+# groups one after another, DOF groups in the order given, then robot_robot / more_info).
 # The host needs, besides jax: mujoco, mujoco-mjx, flax, optax, gymnasium, gymnasium-robotics (the
 # Fetch model's files), pyyaml, pyarrow, matplotlib, scipy (BUNDLE, or .whl/ installed on PYTHONPATH).
 set -u
@@ -22,7 +23,8 @@ source scripts/gpu/common.sh
 HRC_CONFIG=${HRC_CONFIG:-configs/hrc_suite.yaml}
 RUN="python3 -m jaxrl_hrc.engine.cli run"
 CORES=0-$(( $(nproc) - 1 ))
-mps_start
+# HRC_MPS=0: leave MPS alone (say, when several jobs share the card and MPS is run for all of them)
+[ "${HRC_MPS:-1}" = 0 ] || mps_start
 P=$OUT/parts; rm -rf "$P"; mkdir -p "$P"
 python3 - "$HRC_CONFIG" "$P" <<'PY'
 import json, os, sys, yaml
@@ -52,7 +54,7 @@ if ls $P/hrc_[A-Z].yaml >/dev/null 2>&1; then
   wait
   LIMIT=$LIMIT_ALL
 fi
-mps_stop
+[ "${HRC_MPS:-1}" = 0 ] || mps_stop
 # assemble only: hrc.json from the groups that finished (the others are listed as missing)
 job hrc_assemble $CORES $GPU python3 scripts/hrc_suite.py --config $P/hrc_all.yaml --out $OUT/hrc --quiet --assemble-only
 wait

@@ -94,7 +94,10 @@ def regime(name: str, dof: int | None = None) -> Regime:
 
 
 def suite_regimes(names, dofs) -> list[Regime]:
-    """Every (regime, DOF) of a suite: PD regimes × ``dofs``, fixed-DOF ones once each."""
+    """Every (regime, DOF) of a suite: PD regimes × ``dofs`` (in the order given), fixed-DOF
+    ones once each. Within a DOF the regimes follow ``REGIMES``, whatever order ``names`` has,
+    so a group's sweep (and its batch order) is the same in every config that runs it."""
+    names = [n for n in REGIMES if n in names]
     out = []
     for dof in dofs:
         out += [regime(n, dof) for n in names if n in PD_REGIMES]
