@@ -49,38 +49,35 @@ for set in $SETS; do
     done
   done
 done
-n=$(nproc); gpu_cores=$(( n_cpu < n - 1 ? n_cpu : 0 ))-$(( n - 1 )); c=0; dirs=""
-start() {  # start() SET FIG V PLAT: one run in the background
-  local set=$1 fig=$2 v=$3 plat=$4 dir=$OUT/$1/$2/$3 cores=$gpu_cores
-  if [ "$plat" = cpu ]; then cores=$(( c % n )); c=$(( c + 1 )); fi
-  job "${set}_${fig}_$v" $cores $plat $RUN $CFG_DIR/$set/curran_$fig.yaml --variant $v --out $dir --resume \
-    --set run.plots=false
-}
-# phase 1: the Q-learning runs (no demonstrations) start at once; meanwhile the demonstrations are
-# collected on the host's cores, one chain per config set (a chain's configs share specs: collected once)
-for item in $plan; do
+n=$(nproc); gpu_cores=$(( n_cpu < n - 1 ? n_cpu : 0 ))-$(( n - 1 )); c=0; dirs=""; items=""
+for item in $plan; do  # the cores of each run: a CPU run one of its own, card runs share the rest
   IFS=: read -r set fig v plat <<< "$item"; dirs="$dirs $OUT/$set/$fig/$v"
-  [ "$v" = q ] && start $set $fig $v $plat
+  if [ "$plat" = cpu ]; then cores=$(( c % n )); c=$(( c + 1 )); else cores=$gpu_cores; fi
+  items="$items $set:$fig:$v:$plat:$cores"
 done
-mkdir -p $OUT/demos_logs; cpids=""
+start() {  # start SET FIG V PLAT CORES: one run in the background
+  job "${1}_${2}_$3" $5 $4 $RUN $CFG_DIR/$1/curran_$2.yaml --variant $3 --out $OUT/$1/$2/$3 --resume --set run.plots=false
+}
+# the Q-learning runs need no demonstrations: they start at once. Each chain of figures that share
+# demonstration specs (the MC3D figures; MC4D; each swimmer) collects its demonstrations on the host's
+# cores (scripts/collect_demos.py: the trainers are built, which fills the cache) and then starts its
+# DRRL / IDRRL runs, so no chain waits for another.
+for item in $items; do IFS=: read -r set fig v plat cores <<< "$item"; [ "$v" = q ] && start $set $fig $v $plat $cores; done
+mkdir -p $OUT/demos_logs
 for set in $SETS; do
   for chain in "mc3d_fig2 mc3d_fig3 mc3d_fig4" mc4d_fig5 swimmer3_fig6 swimmer6_fig7; do
-    cfgs=""; vs=""
-    for fig in $chain; do  # the planned DRRL / IDRRL variants of this set's figure
-      mine=$(for it in $plan; do IFS=: read -r s f v p <<< "$it"; [ "$s:$f" = "$set:$fig" ] && [ "$v" != q ] && echo $v; done)
-      [ -n "$mine" ] && cfgs="$cfgs $CFG_DIR/$set/curran_$fig.yaml" && vs="$vs $mine"
+    mine=""; cfgs=""; vs=""
+    for item in $items; do
+      IFS=: read -r s f v plat cores <<< "$item"
+      [ "$s" = "$set" ] && [ "$v" != q ] && case " $chain " in *" $f "*) mine="$mine $item"; vs="$vs $v"
+        case " $cfgs " in *" $CFG_DIR/$s/curran_$f.yaml "*) ;; *) cfgs="$cfgs $CFG_DIR/$s/curran_$f.yaml" ;; esac ;; esac
     done
-    [ -z "$cfgs" ] && continue
+    [ -z "$mine" ] && continue
     ( JAX_PLATFORMS=cpu timeout "$(left)" python3 scripts/collect_demos.py $cfgs --variant $(echo $vs | tr ' ' '\n' | sort -u) \
-        > $OUT/demos_logs/${set}_${chain%% *}.log 2>&1 ) &
-    cpids="$cpids $!"
+        > $OUT/demos_logs/${set}_${chain%% *}.log 2>&1
+      for item in $mine; do IFS=: read -r s f v plat cores <<< "$item"; start $s $f $v $plat $cores; done
+      wait ) &
   done
-done
-[ -n "$cpids" ] && wait $cpids
-# phase 2: every DRRL / IDRRL run, its demonstrations now in the cache
-for item in $plan; do
-  IFS=: read -r set fig v plat <<< "$item"
-  [ "$v" = q ] || start $set $fig $v $plat
 done
 wait
 mps_stop
