@@ -143,6 +143,46 @@ def summarize_runs(name: str, env_name: str, hours, dur, dsum, cnt, final_points
     }
 
 
+def td_phase(env, params, cfg, key, variants, say):
+    """The benchmarks and value-based variants in lockstep: (summary entries, curves, timing)."""
+    runs, per = cfg["runs"], cfg["games_per_run"]
+    cycles = phases.cycles_for(cfg["hours"] / per, cfg["curve_points"])  # per game
+    pers = [1 if v[0].endswith(SINGLE) else per for v in variants]
+    quads = [(v[1], v[2], v[3], p) for v, p in zip(variants, pers)]
+    _, dsum, cnt, _, wall = phases.run_curves(
+        env, params, key, quads, cfg["curve_points"], cycles, cfg["max_wall_s"], say
+    )
+    timing = {
+        "td_phase": {
+            "wall_s": wall,
+            "cycles_per_game": int(dsum.shape[0] * cycles),
+            "games": int(dsum.shape[1]),
+            "games_per_run": per,
+        }
+    }
+    entries, curves, start = [], {}, 0
+    for (name, _, _, _, off, pre), p in zip(variants, pers):
+        sl = slice(start, start + runs * p)
+        start += runs * p
+        by_run = lambda x, p=p: x.reshape(x.shape[0], -1, p).sum(-1)  # [points, runs]
+        hpp = cycles * p / phases.CYCLES_PER_HOUR  # a run's hours of play per curve point
+        hours, dur, ds, cn = curve(by_run(dsum[:, sl]), by_run(cnt[:, sl]), hpp, off, pre)
+        curves[name] = {"hours": hours.tolist(), "duration": dur.tolist()}
+        extra = {"games_per_run": p}
+        entries.append(summarize_runs(name, env.name, hours, dur, ds, cn, cfg["final_points"], extra))
+    return entries, curves, timing
+
+
+def evolution_phase(env, params, cfg, key, say):
+    """Evolutionary RL: (summary entry, curve, timing); one curve point per generation."""
+    res = evolve.run_generations(env, params, cfg, key, cfg["runs"], cfg["evolution"]["hours"], say)
+    hours, dur = res["hours"].mean(0), res["duration"]
+    curve_ = {"hours": hours.tolist(), "duration": dur.tolist(), "hours_per_run": res["hours"].tolist()}
+    extra = {"generations": res["generations"]}
+    entry = summarize_runs("evolution", env.name, hours, dur, dur, np.ones_like(dur), cfg["final_points"], extra)
+    return entry, curve_, {"wall_s": res["wall_s"], "generations": res["generations"]}
+
+
 def run(cfg: dict, out_dir, show_progress: bool = True) -> dict:
     """Run the study into ``out_dir``; returns the summary dict (the runner writes summary.json)."""
     t0 = time.perf_counter()
@@ -153,44 +193,10 @@ def run(cfg: dict, out_dir, show_progress: bool = True) -> dict:
     key = jax.random.PRNGKey(cfg["seed"])
     k_build, k_td, k_evo = jax.random.split(key, 3)
     variants = build_variants(env, params, cfg, k_build, say)
-    runs, entries, curves, timing = cfg["runs"], [], {}, {}
-    if variants:
-        per = cfg["games_per_run"]
-        cycles = phases.cycles_for(cfg["hours"] / per, cfg["curve_points"])  # per game
-        pers = [1 if v[0].endswith(SINGLE) else per for v in variants]
-        quads = [(v[1], v[2], v[3], p) for v, p in zip(variants, pers)]
-        _, dsum, cnt, _, wall = phases.run_curves(
-            env, params, k_td, quads, cfg["curve_points"], cycles, cfg["max_wall_s"], say
-        )
-        timing["td_phase"] = {
-            "wall_s": wall,
-            "cycles_per_game": int(dsum.shape[0] * cycles),
-            "games": int(dsum.shape[1]),
-            "games_per_run": per,
-        }
-        start = 0
-        for (name, _, _, _, off, pre), p in zip(variants, pers):
-            sl = slice(start, start + runs * p)
-            start += runs * p
-            by_run = lambda x, p=p: x.reshape(x.shape[0], -1, p).sum(-1)  # [points, runs]
-            hpp = cycles * p / phases.CYCLES_PER_HOUR  # a run's hours of play per curve point
-            hours, dur, ds, cn = curve(by_run(dsum[:, sl]), by_run(cnt[:, sl]), hpp, off, pre)
-            curves[name] = {"hours": hours.tolist(), "duration": dur.tolist()}
-            entries.append(
-                summarize_runs(name, env.name, hours, dur, ds, cn, cfg["final_points"], {"games_per_run": p})
-            )
+    entries, curves, timing = td_phase(env, params, cfg, k_td, variants, say) if variants else ([], {}, {})
     if "evolution" in cfg["variants"]:
-        res = evolve.run_generations(env, params, cfg, k_evo, runs, cfg["evolution"]["hours"], say)
-        hours, dur = res["hours"].mean(0), res["duration"]
-        curves["evolution"] = {
-            "hours": hours.tolist(),
-            "duration": dur.tolist(),
-            "hours_per_run": res["hours"].tolist(),
-        }
-        ones = np.ones_like(dur)
-        extra = {"generations": res["generations"]}
-        timing["evolution"] = {"wall_s": res["wall_s"], "generations": res["generations"]}
-        entries.append(summarize_runs("evolution", env.name, hours, dur, dur, ones, cfg["final_points"], extra))
+        entry, curves["evolution"], timing["evolution"] = evolution_phase(env, params, cfg, k_evo, say)
+        entries.append(entry)
     atomic_write_json(out / "curves.json", {"curves": curves, "timing": timing})
     atomic_write_json(out / "run_info.json", _run_info())
     atomic_write_json(out / "config.json", cfg)
