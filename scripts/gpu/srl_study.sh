@@ -4,7 +4,8 @@
 # parts in priority order; then one merge into $OUT/srl.json and $OUT/srl.md
 # (jaxrl_hrc.studies.srl.report recomputes every table's claims over all finished parts).
 # Everything stops by itself at LIMIT: every part rewrites its srl.json after each finished run
-# (marked "partial" until the part ends), workers stop 20 s before LIMIT and the merge uses
+# (marked "partial" until the part ends), a part still running 20 s before LIMIT is stopped
+# (SIGTERM, then SIGKILL 5 s later: a part has no chunk to finish) and the merge uses
 # whatever is on disk. No MPS of its own (the card may be shared with other jobs). Each srl.json carries the SRL training throughput
 # (extra.srl_timing.images_per_s, compile apart), the RL programs' env steps/s (extra.rl_timing)
 # and every stage's time; jobs.txt each part's wall time.
@@ -50,7 +51,7 @@ worker() {  # worker W: the parts at positions W, W + SRL_WORKERS, ... of the qu
       local sets=(--set plots=false --set "tasks=[$task]")
       for o in $SRL_SET $overrides; do sets+=(--set "$o"); done
       local s=$(date +%s)
-      JAX_PLATFORMS=$GPU timeout "$t" python3 -m jaxrl_hrc.engine.cli run "$DIR/srl_table$table.yaml" "${sets[@]}" \
+      JAX_PLATFORMS=$GPU timeout -k 5 "$t" python3 -m jaxrl_hrc.engine.cli run "$DIR/srl_table$table.yaml" "${sets[@]}" \
         --out "$OUT/parts/$name" --quiet > "$OUT/logs/$name.log" 2>&1
       echo "$name rc=$? worker=$w start_s=$((s - T0)) wall_s=$(( $(date +%s) - s ))" >> "$OUT/jobs.txt"
     fi
