@@ -88,15 +88,24 @@ VARIANTS = {
     "physics_fetch": lambda: physics_row("physics_fetch", BallTable(dof=6, robot="fetch")),
     "physics_mocap": lambda: physics_row("physics_mocap", BallTable(dof=6, robot="mocap")),
 }
+
+
+def version(name):
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:  # e.g. files on PYTHONPATH without their metadata
+        return None
+
+
 rows = []
+out = {"name": "ball_table_speed", "device": jax.devices()[0].device_kind, "backend": jax.default_backend(),
+       "date": time.strftime("%Y-%m-%d", time.gmtime()),
+       "versions": {p: version(p) for p in ("jax", "mujoco", "mujoco-mjx", "gymnasium-robotics")},
+       "env": "BallTable(dof=6, collaborator='pd'), AutoReset, uniform random actions", "rows": rows}
 for name in os.environ["VARIANTS"].split():
     rows.append(VARIANTS[name]())
     print(rows[-1], flush=True)
-versions = {p: metadata.version(p) for p in ("jax", "mujoco", "mujoco-mjx", "gymnasium-robotics")}
-out = {"name": "ball_table_speed", "device": jax.devices()[0].device_kind, "backend": jax.default_backend(),
-       "date": time.strftime("%Y-%m-%d", time.gmtime()), "versions": versions,
-       "env": "BallTable(dof=6, collaborator='pd'), AutoReset, uniform random actions", "rows": rows}
-json.dump(out, open(sys.argv[1], "w"), indent=1)
+    json.dump(out, open(sys.argv[1], "w"), indent=1)  # after every row: a later failure keeps these
 EOF
 job speed 0-3 "$GPU" python3 "$OUT/ball_table_speed.py" "$OUT/ball_table_speed.json"
 wait
