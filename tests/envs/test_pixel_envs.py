@@ -217,6 +217,7 @@ def test_jit_matches_no_jit_and_vmap_matches_single(small_envs, name):
     assert obs.shape == (3, 12, 12, 3)
 
 
+@pytest.mark.slow
 def test_vmap_matches_single_steps(small_envs):
     env, params = small_envs["MobileRobot2DTwoTargets"]
 
