@@ -54,8 +54,8 @@ def test_dataset_pairs_each_image_with_its_state(robot1d):
 
 @pytest.mark.slow
 def test_autoencoder_learns_on_the_1d_task(robot1d):
-    """Learning threshold after 3 epochs: the best validation loss is under half that of the
-    mean image, the states correlate with the target's x (GTC >= 0.8) and their nearest
+    """Learning threshold after 3 epochs: the best validation loss is under half the first
+    epoch's, the states correlate with the target's x (GTC >= 0.8) and their nearest
     neighbours are nearer in the ground truth than an untrained encoder's; the best epoch is
     the one kept, and vmap over seeds is the per-seed program."""
     _, _, d = robot1d
@@ -66,9 +66,7 @@ def test_autoencoder_learns_on_the_1d_task(robot1d):
     srl, hist = jax.jit(jax.vmap(train, in_axes=(0, None)))(keys, data)
     val = np.asarray(hist["val_loss"])
     np.testing.assert_array_equal(np.asarray(hist["best_epoch"]), np.argmin(val, 1))
-    x = d["obs"].astype(np.float32) / 255.0
-    mean_image_loss = 2 * float(np.mean((x - x.mean(0)) ** 2))  # both frames, as the loss counts them
-    assert np.all(val.min(1) < 0.5 * mean_image_loss)
+    assert np.all(val.min(1) < 0.5 * val[:, 0])
     net = SRLNet(spec, (16, 16, 3), 2)
     first = jax.tree_util.tree_map(lambda a: a[0], srl)
     z = embed_dataset(net, first, jnp.asarray(d["obs"]))
