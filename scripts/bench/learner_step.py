@@ -107,7 +107,8 @@ def measure(v, backend: str, seeds: int, steps: int, repeats: int, stages=("firs
     init = jax.jit(jax.vmap(lambda k: trainer.init(k, hp, params)))
     carry = init(keys)
     t0 = time.perf_counter()
-    update = jax.jit(jax.vmap(lambda c: trainer.update(c, hp, params))).lower(carry).compile()
+    # donated, as the engine's chunks are: else every call copies the table and logs it aliases
+    update = jax.jit(jax.vmap(lambda c: trainer.update(c, hp, params)), donate_argnums=0).lower(carry).compile()
     compile_s = time.perf_counter() - t0
     rows = []
     for stage in stages:

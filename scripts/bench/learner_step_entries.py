@@ -61,16 +61,20 @@ def _notes(r: dict, peer: dict | None, first: tuple, check: str) -> str:
 def learner_step_entries(ls: dict, entry) -> list[dict]:
     """The entries of raw file ``ls``; ``entry`` is ``collect_entries``' entry builder."""
     rows = [r for r in ls["results"] if "us_per_step" in r and "num_warps" not in r]
-    xla = {_key(r): r for r in rows if r["backend"] == "xla"}
-    fused = {_key(r): r for r in rows if r["backend"] == "fused"}
+    fused, xla = {}, {}
+    for r in rows:  # per key the latest run that timed both backends (else the latest fused row)
+        (fused if r["backend"] == "fused" else xla).setdefault(_key(r), {})[r.get("run", 0)] = r
     checks = {c["case"]: c for c in ls.get("fused_check", [])}
     out = []
-    for key, r in fused.items():
+    for key, by_run in fused.items():
         case, algo, stage = key
         if stage == "first" and (case, algo, "last") in fused:
             continue  # the last-stage row stands for IDRRL
-        peer = xla.get(key)
-        f0, x0 = fused.get((case, algo, "first"), {}), xla.get((case, algo, "first"), {})
+        both = [i for i in by_run if i in xla.get(key, {})]
+        run = max(both) if both else max(by_run)
+        r, peer = by_run[run], xla.get(key, {}).get(run)
+        f0 = fused.get((case, algo, "first"), {}).get(run, {})
+        x0 = xla.get((case, algo, "first"), {}).get(run, {})
         first = (f0.get("us_per_step"), x0.get("us_per_step"))
         check = _check_note(checks.get(case)) if algo == "qlearning" else ""
         e = entry(
