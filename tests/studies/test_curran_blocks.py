@@ -66,6 +66,7 @@ def run_dir(tmp_path):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_figure_from_run_folders(run_dir, tmp_path):
     png, js = tmp_path / "fig.png", tmp_path / "fig.json"
     assert figures.main([str(png), "--set", f"paper={run_dir}", "--blocks", "4", "--json", str(js)]) == 0
