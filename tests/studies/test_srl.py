@@ -4,6 +4,7 @@ claims' verdicts on hand-made runs, the report's merge, and a quick twin end to 
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from jaxrl_hrc.core.schema import ConfigError
@@ -49,6 +50,13 @@ def test_final_figures_take_the_last_recorded_episodes():
     m = {"episode_return": [[1.0, 2.0, 3.0, 4.0, 0.0], [5.0, 0.0, 0.0, 0.0, 0.0]], "n_episodes": [4, 9]}
     fig = final_figures(m, 2)
     assert fig["final"].tolist() == [3.5, 0.0] and fig["auc"].tolist() == [2.5, 1.0]
+
+
+def test_learning_curve_bins_episodes_by_their_end_step():
+    from jaxrl_hrc.studies.srl.rl import learning_curve
+
+    curve = learning_curve(np.array([1.0, 2.0, 3.0, 4.0, 9.0]), np.array([10, 60, 70, 199, 5]), 4, 200, bins=4)
+    np.testing.assert_array_equal(curve, [1.0, 2.5, np.nan, 4.0])  # the fifth episode is beyond n
 
 
 def _run(task, value, final, sem, auc=0.0, gtc=(0.5, 0.5), per_seed=None, axis="state_dim"):

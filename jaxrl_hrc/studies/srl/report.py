@@ -97,12 +97,18 @@ def main(argv=None) -> None:
     ap.add_argument("parts", nargs="+", type=Path)
     ap.add_argument("--out", type=Path, required=True, help="path stem: writes OUT.json and OUT.md")
     ap.add_argument("--command", default="")
+    ap.add_argument("--plots", type=Path, default=None, help="also draw every table's figures into this folder")
     args = ap.parse_args(argv)
     parts = [json.loads(p.read_text()) for p in args.parts if p.is_file()]
     summary = merge(parts, args.command)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.with_suffix(".json").write_text(json.dumps(summary, indent=1))
     args.out.with_suffix(".md").write_text(markdown(summary))
+    if args.plots:
+        from jaxrl_hrc.studies.srl.plots import plot_table
+
+        for table in summary["claims"]:
+            plot_table(args.plots, summary, table)
     print(f"{len(parts)} parts, {len(summary['runs'])} runs -> {args.out}.json, {args.out}.md")
 
 

@@ -59,16 +59,34 @@ def train_batch(algo: str, env, static: dict, hparams: dict, keys, env_params_ba
     return metrics, timing
 
 
-def final_figures(metrics: dict, final_episodes: int) -> dict:
-    """Per learner: mean of its last ``final_episodes`` recorded episodes, and of all (auc)."""
+CURVE_BINS = 20
+
+
+def learning_curve(returns, end_steps, n: int, total_steps: int, bins: int = CURVE_BINS):
+    """Mean episode return per bin of ``total_steps / bins`` env steps (by the step each episode
+    ended), NaN where no episode ended: one learner's curve of Figs. 5-9."""
+    idx = np.minimum((np.asarray(end_steps[:n], np.float64) * bins / total_steps).astype(int), bins - 1)
+    sums = np.bincount(idx, weights=returns[:n], minlength=bins)
+    counts = np.bincount(idx, minlength=bins)
+    return np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+
+
+def final_figures(metrics: dict, final_episodes: int, total_steps: int | None = None) -> dict:
+    """Per learner: mean of its last ``final_episodes`` recorded episodes, of all (auc), and
+    (with ``total_steps``) its learning curve."""
     returns = np.asarray(metrics["episode_return"], np.float64)
     count = np.minimum(np.asarray(metrics["n_episodes"]), returns.shape[1])
-    final, auc = [], []
-    for r, n in zip(returns, count):
+    final, auc, curves = [], [], []
+    for b, (r, n) in enumerate(zip(returns, count)):
         n = int(n)
         final.append(float(r[max(0, n - final_episodes) : n].mean()) if n else math.nan)
         auc.append(float(r[:n].mean()) if n else math.nan)
-    return {"final": np.asarray(final), "auc": np.asarray(auc), "n_episodes": count}
+        if total_steps:
+            curves.append(learning_curve(r, np.asarray(metrics["episode_end_step"])[b], n, total_steps))
+    out = {"final": np.asarray(final), "auc": np.asarray(auc), "n_episodes": count}
+    if total_steps:
+        out["curve"] = np.asarray(curves)
+    return out
 
 
 def _keys(cfg: SRLStudyConfig, n_repr: int):
@@ -91,7 +109,7 @@ def run_learned(cfg: SRLStudyConfig, task: str, algo: str, net, srl_per_value: l
         batch = _stack([EncodedParams(params, srls[i % len(srls)]) for srls in srl_per_value for i in range(s)])
     static = _static(cfg, algo, int(params.max_steps))
     m, timing = train_batch(algo, wrapped, static, cfg.rl[algo]["hparams"], _keys(cfg, len(srl_per_value)), batch)
-    fig = final_figures(m, cfg.rl["final_episodes"])
+    fig = final_figures(m, cfg.rl["final_episodes"], cfg.rl["total_steps"])
     return [{k: v[i * s : (i + 1) * s] for k, v in fig.items()} for i in range(len(srl_per_value))], timing
 
 
@@ -106,4 +124,4 @@ def run_baseline(cfg: SRLStudyConfig, task: str, algo: str, kind: str) -> tuple[
     batch = _stack([params] * s)
     static = _static(cfg, algo, int(params.max_steps))
     m, timing = train_batch(algo, env, static, cfg.rl[algo]["hparams"], _keys(cfg, 1), batch)
-    return final_figures(m, cfg.rl["final_episodes"]), timing
+    return final_figures(m, cfg.rl["final_episodes"], cfg.rl["total_steps"]), timing

@@ -46,6 +46,10 @@ def _run_entry(task, variant, fig, extra) -> dict:
     extra = dict(
         extra, final_per_seed=np.round(fig["final"], 3).tolist(), n_episodes=np.asarray(fig["n_episodes"]).tolist()
     )
+    if "curve" in fig:  # Figs. 5-9: seed mean per twentieth of rl.total_steps (None: no episode ended there)
+        with np.errstate(all="ignore"):
+            curve = np.nanmean(fig["curve"], 0) if np.isfinite(fig["curve"]).any() else fig["curve"][0]
+        extra["curve_mean"] = [None if not np.isfinite(c) else round(float(c), 3) for c in curve]
     return {
         "variant": variant,
         "env": task,
@@ -92,7 +96,8 @@ def _task(cfg: SRLStudyConfig, task: str, stages: dict, add) -> None:
         for kind in (k for k in cfg.rl["inputs"] if k != "srl"):
             fig, timing = rl.run_baseline(cfg, task, algo, kind)
             stages[f"{task}/{algo}_{kind}"] = round(timing["compile_s"] + timing["run_s"], 2)
-            run = _run_entry(task, f"{kind}/{algo}", fig, {"input": kind, "algo": algo, "rl_timing": timing})
+            extra = {"input": kind, "algo": algo, "rl_timing": timing, "rl_total_steps": cfg.rl["total_steps"]}
+            run = _run_entry(task, f"{kind}/{algo}", fig, extra)
             add(run)
             _say(f"{task} {kind}/{algo}: final {run['final_return_mean']:.1f}")
 
@@ -112,6 +117,7 @@ def _learned_runs(cfg, task, algo, models, dinfo, stages, add) -> None:
                 "algo": algo,
                 **models[v][2],
                 "rl_timing": timing,
+                "rl_total_steps": cfg.rl["total_steps"],
                 "rl_group": [str(x) for x in values],
                 "dataset": dinfo,
             }
