@@ -5,8 +5,8 @@ u = K_p e + K_d ė with K_i = 0 and equal gains on both axes (K_p = P, K_d = D).
 u_x drives the height of the human's bar, u_y its roll. ė is the backward difference
 of e over one env step divided by its 0.04 s, i.e. de/dt in 1/s as eq. 4.3 writes it; it
 is 0 on the first step. (Taken per step, without the division, the D term is 25 times
-weaker: D = 0.2 is then a derivative time of 8 ms, and on the Fetch model no cell of the
-grid balances the ball for long — docs/results/ball_table_pd_baseline.md.)
+weaker: D = 0.2 is then a derivative time of 8 ms, and on the Fetch model's coarse grid
+every cell scored 13-61 of 400: docs/results/ball_table_pd_baseline.md.)
 
 What the human sees (``perceived_error``): the ball position with Gaussian noise of
 ``BallTableParams.pd_noise`` m per axis, drawn from the step key, and (``delayed``) as it
