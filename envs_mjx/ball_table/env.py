@@ -62,12 +62,12 @@ ROBOTS = ("fetch", "mocap")
 # - height_gain 0.75 m per unit of u_x, roll_gain = height_gain / 0.3 (a bar end moves as far
 #   under roll as the bar under height, so both axes tilt the board alike): at 0.4 the loop is
 #   so soft that D only adds damping and the best D is >= 0.4; at 1.0 a large D term turns
-#   the arm's and the strings' lag into an instability (every D >= 0.6 cell fails in 2 s)
+#   the arm's and the strings' lag into an instability (D >= 0.6 cells fail within 2-4 s)
 # - pd_delay 1 env step (0.04 s of reaction on top of the arm's and the board's own lag): at
 #   2 the low-D and high-P cells go unstable too
 # - pd_noise 0.005 m: a person's reading of a ball's position on a table an arm's length away
 #   is a few mm off; the derivative term amplifies it (D * sqrt(2) / dt), which is what makes
-#   D >= 0.6 gradually poor and keeps even the best partner near 340 rather than 380
+#   D >= 0.6 gradually poor and keeps even the best partner near 350 rather than 380-390
 FETCH_PARAMS = {"pos_rate": 0.05, "height_gain": 0.75, "roll_gain": 0.75 / 0.3, "pd_delay": 1, "pd_noise": 0.005}
 HUMAN, ROBOT = 0, 1  # manipulator index (scene.MANIPULATORS order, mocap order)
 
