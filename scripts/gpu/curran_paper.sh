@@ -14,8 +14,9 @@
 #
 # Continue: the same command with the same OUT on a machine that holds its checkpoints (--resume
 # picks each run up at its last chunk; finished runs are skipped by their summary.json).
-# OUT, LIMIT (seconds, default 3600), BUNDLE, GPU: scripts/gpu/common.sh. Keep LIMIT a chunk's time
-# (<= 90 s) plus the post-processing (<= 90 s) below the job's wall limit.
+# OUT, LIMIT (seconds, default 3600), BUNDLE, GPU: scripts/gpu/common.sh. The runs get SIGTERM at
+# LIMIT - MARGIN (default 100 s: a chunk, <= ~45 s on an H100, plus the post-processing), so the whole
+# script ends by about LIMIT. MPS=0: no MPS daemon of its own (another job on the card runs it).
 # SETS (default "paper authors"); SPECS="FIG:VARIANT,... ..." (default: every figure; Fig. 3's
 # Q-learning curve is Fig. 2's q, Fig. 4's 10,000 random states are Fig. 3's idrrl_random);
 # CPU_RUNS: FIG or FIG_VARIANT names run on CPU cores (default: the MC3D DRRL/IDRRL runs);
@@ -25,6 +26,10 @@
 set -u
 export JAXRL_HRC_CACHE=${JAXRL_HRC_CACHE:-$PWD/runs/curran_demos}
 source scripts/gpu/common.sh
+# the runs stop MARGIN seconds before LIMIT (SIGTERM, then the chunk in flight and its checkpoint), so
+# that the prefix tables, the figure data and the summary are written by LIMIT as well
+MARGIN=${MARGIN:-100}
+left() { echo $(( LIMIT - MARGIN - ($(date +%s) - T0) )); }
 CFG_DIR=${CFG_DIR:-configs}
 SETS=${SETS:-paper authors}
 SPECS=${SPECS:-mc3d_fig2:q,drrl_d1,drrl_d2,drrl_d3 mc3d_fig3:idrrl_good,idrrl_bad,idrrl_random \
@@ -34,7 +39,7 @@ CPU_RUNS=${CPU_RUNS:-mc3d_fig2_drrl_d3 mc3d_fig3 mc3d_fig4}
 # states of a whole Q-learning baseline run: 75M / 150M steps before learning starts)
 SKIP=${SKIP:-authors_swimmer3_fig6_idrrl authors_swimmer6_fig7_idrrl}
 RUN="python3 -m jaxrl_hrc.engine.cli run"
-mps_start
+[ "${MPS:-1}" = 1 ] && mps_start  # MPS=0 where another job on the card manages MPS
 # CPU runs get a core each (0, 1, ...); the card's runs share the cores left (their host threads)
 plan=""; n_cpu=0
 for set in $SETS; do
@@ -80,11 +85,11 @@ for set in $SETS; do
   done
 done
 wait
-mps_stop
+[ "${MPS:-1}" = 1 ] && mps_stop
 # prefix tables of the runs that stopped at LIMIT (CPU, in parallel: building a trainer is host work)
 for dir in $dirs; do
   [ -f "$dir/summary.json" ] || [ ! -d "$dir/checkpoints" ] && continue
-  ( JAX_PLATFORMS=cpu python3 -m jaxrl_hrc.studies.curran.prefix "$dir" > "$dir/prefix.log" 2>&1 ) &
+  ( JAX_PLATFORMS=cpu timeout 120 python3 -m jaxrl_hrc.studies.curran.prefix "$dir" > "$dir/prefix.log" 2>&1 ) &
 done
 wait
 # figure data: both config sets of each figure in one PNG + JSON
@@ -96,15 +101,18 @@ for spec in $SPECS; do
       [ -f "$OUT/$set/$fig/$v/metrics.parquet" ] && sets="$sets --set $set:$v=$OUT/$set/$fig/$v"
     done
   done
-  [ -n "$sets" ] && JAX_PLATFORMS=cpu python3 -m jaxrl_hrc.studies.curran $OUT/figures/$fig.png $sets \
+  [ -n "$sets" ] && JAX_PLATFORMS=cpu timeout 60 python3 -m jaxrl_hrc.studies.curran $OUT/figures/$fig.png $sets \
     --title "Curran et al. 2016 $fig" --json $OUT/figures/$fig.json ${FIG_OPTS:---no-plot} >> $OUT/figures/log.txt 2>&1
 done
 # the summary (docs/results/idrrl_paper.json's format) of every run with tables
-JAX_PLATFORMS=cpu python3 -m jaxrl_hrc.studies.curran.report $OUT > $OUT/idrrl_paper.json 2> $OUT/report.log
+JAX_PLATFORMS=cpu timeout 60 python3 -m jaxrl_hrc.studies.curran.report $OUT > $OUT/idrrl_paper.json 2> $OUT/report.log
 # what each run reached (finished: summary.json; stopped: prefix.json)
 for dir in $dirs; do
   if [ -f "$dir/summary.json" ]; then echo "$dir finished"; elif [ -f "$dir/prefix.json" ]; then echo "$dir prefix $(cat $dir/prefix.json)"; else echo "$dir nothing"; fi
 done | tee $OUT/status.txt
-# the checkpoints stay on this host for a continuation; they are too big to travel (50 MB-17 GB each)
+# the checkpoints stay on this host for a continuation; they are too big to travel (50 MB-17 GB each).
+# DROP_TABLES=1 also removes the per-episode tables (megabytes each) once the figure data and the
+# summary above hold what the docs need
 [ "${DROP_CHECKPOINTS:-0}" = 1 ] && rm -rf $OUT/*/*/*/checkpoints
+[ "${DROP_TABLES:-0}" = 1 ] && rm -f $OUT/*/*/*/metrics.parquet
 exit 0
