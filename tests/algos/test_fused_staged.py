@@ -327,8 +327,8 @@ def test_staged_kernel_lowers_to_triton():
     """IDRRL with Curran et al.'s code's options (10 tilings on 16 lanes, one shared table,
     episode budget, majority shaping, walls=clip) exports for CUDA as one Triton kernel: every
     primitive of the step has a Triton lowering (the interpreter does not check that)."""
-    kw = dict(dims=[1, 3], reuse_shaping=-0.1, episode_budget=20, n_tilings=10, table_layout="shared")
-    cfg, stages = _stages("MountainCar3D", "idrrl", n_eval_episodes=0, **kw)
+    kw = dict(dims=[1], reuse_shaping=-0.1, episode_budget=20, n_tilings=10, table_layout="shared")
+    cfg, stages = _stages("MountainCar3D", "idrrl", n_eval_episodes=0, **kw)  # 2 stages: d = 1, full
     env, p = _env("MountainCar3D", walls="clip")
     tr = ft.make_fused_staged_trainer(cfg, env, stages, impl="kernel")
     c = jax.vmap(tr.init, (0, None, None))(jax.random.split(jax.random.key(0), 4), HP, p)

@@ -70,14 +70,17 @@ def test_velocity_reward_is_the_library_s():
     env, params = envs_mjx.make("Swimmer3", actions="discrete", reward="velocity")
     lanes = lanes_for(env)
     assert lanes.reward == "velocity"
-    _, state = env.reset(jax.random.key(4), params)
-    a = jnp.array([5])
-    _, nxt, reward, _, _, _ = env.step(jax.random.key(0), state, a[0], params)
-    x = state.x[None]
-    lane_state = (x[:, 0], x[:, 1], *[x[:, 2 + 2 * i] for i in range(3)], *[x[:, 3 + 2 * i] for i in range(3)])
-    _, r, _ = lanes.step(lane_state, a, fs._p(fs.env_vector(params)))
-    np.testing.assert_allclose(np.asarray(r)[0], float(reward), rtol=1e-4, atol=1e-6)
-    assert abs(float(reward) - float(nxt.x[0])) < 1e-6
+
+    def both(key, a):
+        _, state = env.reset(key, params)
+        _, nxt, reward, _, _, _ = env.step(jax.random.key(0), state, a[0], params)
+        x = state.x[None]
+        s = (x[:, 0], x[:, 1], *[x[:, 2 + 2 * i] for i in range(3)], *[x[:, 3 + 2 * i] for i in range(3)])
+        return reward, nxt.x[0], lanes.step(s, a, fs._p(fs.env_vector(params)))[1][0]
+
+    reward, vx, r = jax.jit(both)(jax.random.key(4), jnp.array([5]))
+    np.testing.assert_allclose(float(r), float(reward), rtol=1e-4, atol=1e-6)
+    assert abs(float(reward) - float(vx)) < 1e-6 and abs(float(reward)) > 0
 
 
 def _run(impl, n, learners=2):
