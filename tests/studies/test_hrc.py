@@ -122,7 +122,9 @@ def test_grid_eval_equals_independent_per_cell_loop():
                     want[b, c, t] += float(r)
                     if bool(term):
                         break
-    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-4)
+    # the same simulations in other batch shapes: float32 rounding of the Fetch model's solver
+    # differs by up to 5e-5 relative over 25 steps (seen with mujoco-mjx 3.17.0)
+    np.testing.assert_allclose(got, want, rtol=2e-4, atol=1e-4)
     assert np.ptp(got) > 0.1  # the cells and policies really differ
 
 
