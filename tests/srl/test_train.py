@@ -70,12 +70,14 @@ def test_autoencoder_learns_on_the_1d_task(robot1d):
     net = SRLNet(spec, (16, 16, 3), 2)
     first = jax.tree_util.tree_map(lambda a: a[0], srl)
     z = embed_dataset(net, first, jnp.asarray(d["obs"]))
+    z = z - z.mean(0)  # as the study scores them (no float32 cancellation in the distances)
     gt = jnp.asarray(d["ground_truth"])
     assert float(metrics.gtc(z, gt)[1]) >= 0.8
     from jaxrl_hrc.srl.model import init_model
     from jaxrl_hrc.srl.train import SRLParams
 
     z0 = embed_dataset(net, SRLParams(*init_model(net, jax.random.PRNGKey(9))), jnp.asarray(d["obs"]))
+    z0 = z0 - z0.mean(0)
     assert float(metrics.knn_mse(z, gt)) < float(metrics.knn_mse(z0, gt))
     one, _ = jax.jit(train)(keys[1], data)
     second = jax.tree_util.tree_map(lambda a: a[1], srl)

@@ -3,7 +3,8 @@
 The SRL seeds of one value train in one program (``vmap`` over keys, one dataset). The
 metrics use the first ``metrics.max_samples`` images of the value's dataset: GTC per
 ground-truth variable (eq. 15), GTC_mean (eq. 16) and KNN-MSE (eq. 13), averaged over SRL
-seeds. Throughput is images through the encoder in training steps per second of the compiled
+seeds (the states centred first: the same distances, computed without float32 cancellation).
+Throughput is images through the encoder in training steps per second of the compiled
 program (compile time apart).
 """
 
@@ -66,7 +67,10 @@ def score(net: SRLNet, srls: list[SRLParams], data: dict, knn_k: int, max_sample
     images, gt = jnp.asarray(data["obs"][:n]), jnp.asarray(data["ground_truth"][:n])
     gtcs, knns = [], []
     for srl in srls:
+        # centred: distances and correlations are unchanged, but knn_mse's |a|^2 + |b|^2 - 2ab in
+        # float32 no longer cancels away the small differences between states far from the origin
         z = embed_dataset(net, srl, images)
+        z = z - jnp.mean(z, 0)
         gtcs.append(np.asarray(srl_metrics.gtc(z, gt)))
         knns.append(float(srl_metrics.knn_mse(z, gt, k=knn_k)))
     gtc = np.mean(gtcs, 0)
