@@ -56,7 +56,7 @@ def main(argv=None):
     policies = jax.tree_util.tree_map(lambda x: x[idx], policies)
     p_values, d_values, cells = _cells(cfg)
     e = cfg.eval
-    pd_env, pd_params = envs_mjx.make("BallTable", dof=2, collaborator="pd")
+    pd_env, pd_params = envs_mjx.make("BallTable", dof=2, collaborator="pd", robot=cfg.env["robot"])
     pd = grid_eval.pd_alone(pd_env, pd_params, cells[:-1], e["v"], a.trials, e["seed"]).mean(-1)  # [C]
     out = {
         "suite_dir": str(suite),
