@@ -39,8 +39,8 @@ def _atomic_add(w_ref, interpret: bool, idx, v, m):
     add and masked-off lanes add 0.0 (w + 0.0 = w)."""
     from jax.experimental.pallas import triton as pltr
 
-    if not interpret:
-        pltr.atomic_add(w_ref, (idx,), v, mask=m)
+    if not interpret:  # Triton's verifier wants the mask in the value's shape ([B, 1] masks broadcast)
+        pltr.atomic_add(w_ref, (idx,), v, mask=None if m is None else jnp.broadcast_to(m, v.shape))
         return
     v = v if m is None else jnp.where(m, v, jnp.float32(0.0))
     for t in range(idx.shape[1]):  # seeds of a block own disjoint rows: no repeats within a lane
