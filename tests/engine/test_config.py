@@ -50,12 +50,16 @@ def _with(path, value):
         ("env.params.max_steps", "many", "env.params.max_steps: expected int, got 'many'"),
         ("env.params.wheels", 4, "env.params.wheels: unknown param of env 'MountainCar3D'; allowed: force, "),
         ("env.params", {"\n": 1}, "env.params.'\\n': unknown param of env 'MountainCar3D'; allowed: "),
-        ("env.static", {"bogus": 1}, "env.static.bogus: unknown option of env 'MountainCar3D'; allowed: (none)"),
-        ("env.static", {3: 1}, "env.static.3: unknown option of env 'MountainCar3D'; allowed: (none)"),
+        (
+            "env.static",
+            {"bogus": 1},
+            "env.static.bogus: unknown option of env 'MountainCar3D'; allowed: n_axes, push, walls",
+        ),
+        ("env.static", {3: 1}, "env.static.3: unknown option of env 'MountainCar3D'; allowed: "),
         ("env", {"name": "MountainCar3D", "a b": 1}, "env.'a b': unknown key; allowed: name, params, static"),
         ("env", {"name": "MountainCar3D", None: 1}, "env.None: unknown key; allowed: name, params, static"),
         ("sweep.axes", {"env.x\ny": [1]}, "sweep.axes.'env.x\\ny': variant 'r' has no env 'x\\ny'"),
-        ("variants.0.algo", "dqn", "variants.0.algo: unknown algorithm 'dqn'; allowed: "),
+        ("variants.0.algo", "sac", "variants.0.algo: unknown algorithm 'sac'; allowed: "),
         ("variants.0.static.total_steps", -5, "variants.0.static.total_steps: expected int in [1, inf], got -5"),
         ("variants.0.static.total_steps", "ten", "variants.0.static.total_steps: expected int in [1, inf], got 'ten'"),
         (
@@ -246,7 +250,9 @@ def test_env_options_name_the_env_and_list_its_options():
     import envs_mjx
     from envs_mjx.registry import EnvOptionError
 
-    with pytest.raises(EnvOptionError, match=r"^env 'MountainCar3D': unknown option: 'bogus'; options: \(none\)$"):
+    with pytest.raises(
+        EnvOptionError, match=r"^env 'MountainCar3D': unknown option: 'bogus'; options: n_axes, push, walls$"
+    ):
         envs_mjx.make("MountainCar3D", bogus=1)
     with pytest.raises(EnvOptionError, match=r"^env 'Swimmer': unknown option: 'links'; options: n_links, obs, "):
         envs_mjx.make("Swimmer", links=3)
@@ -265,7 +271,7 @@ def test_python_api_errors_are_one_line():
         (("qlearning", "MountainCar3D", {"bogus": 1}), "static.bogus: unknown key of algorithm 'qlearning'; allowed: "),
         (("qlearning", "MountainCar3D", {"\n": 1}), "static.'\\n': unknown key of algorithm 'qlearning'"),
         (("qlearning", "MountainCar3D", [1]), "static: expected a mapping of 'qlearning' options, got [1]"),
-        (("dqn", "MountainCar3D"), "algo: unknown algorithm 'dqn'; allowed: "),
+        (("sac", "MountainCar3D"), "algo: unknown algorithm 'sac'; allowed: "),
         (("qlearning", "Pong"), "env: unknown env 'Pong'; allowed: "),
     ]
     for args, expect in cases:
