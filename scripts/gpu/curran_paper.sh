@@ -34,7 +34,7 @@ CFG_DIR=${CFG_DIR:-configs}
 SETS=${SETS:-paper authors}
 SPECS=${SPECS:-mc3d_fig2:q,drrl_d1,drrl_d2,drrl_d3 mc3d_fig3:idrrl_good,idrrl_bad,idrrl_random \
 mc3d_fig4:idrrl_random_1k,idrrl_random_25k mc4d_fig5:q,idrrl_good swimmer3_fig6:q,idrrl swimmer6_fig7:q,idrrl}
-CPU_RUNS=${CPU_RUNS:-mc3d_fig2_drrl_d3 mc3d_fig3 mc3d_fig4}
+CPU_RUNS=${CPU_RUNS-mc3d_fig2_drrl_d3 mc3d_fig3 mc3d_fig4}  # set but empty: none on the CPU
 # SKIP: SET_FIG_VARIANT runs not started (default: the authors' swimmer IDRRL, whose demonstrations are the
 # states of a whole Q-learning baseline run: 75M / 150M steps before learning starts)
 SKIP=${SKIP:-authors_swimmer3_fig6_idrrl authors_swimmer6_fig7_idrrl}
