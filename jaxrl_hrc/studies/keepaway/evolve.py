@@ -143,7 +143,7 @@ def run_generations(env, params, cfg: dict, key, runs: int, hours: float, progre
     k_init, key = jax.random.split(key)
     pop = init_population(k_init, runs, env.n_keepers, pop_n, policy, ev["init_std"])
     hours_done = np.zeros(runs)
-    points_h, points_d, t0 = [], [], time.perf_counter()
+    points_h, points_d, points_n, t0 = [], [], [], time.perf_counter()
     for g in range(ev["max_generations"]):
         if hours_done.min() >= hours or (ev["max_wall_s"] and time.perf_counter() - t0 > ev["max_wall_s"]):
             break
@@ -154,12 +154,14 @@ def run_generations(env, params, cfg: dict, key, runs: int, hours: float, progre
         hours_done += cycles.sum(1) * float(params.seconds_per_cycle) / 3600.0
         points_h.append(hours_done.copy())
         points_d.append(dsum.sum(1) / np.maximum(n_ep.sum(1), 1))
+        points_n.append(n_ep.sum(1))
         if progress:
             progress(f"evolution generation {g + 1}: {hours_done.mean():.2f} h, {points_d[-1].mean():.2f} s")
     wall = time.perf_counter() - t0
     return {
         "hours": np.stack(points_h, 1),
         "duration": np.stack(points_d, 1),
+        "episodes": np.stack(points_n, 1),
         "generations": len(points_h),
         "wall_s": wall,
     }

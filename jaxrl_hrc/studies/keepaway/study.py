@@ -179,7 +179,8 @@ def evolution_phase(env, params, cfg, key, say):
     hours, dur = res["hours"].mean(0), res["duration"]
     curve_ = {"hours": hours.tolist(), "duration": dur.tolist(), "hours_per_run": res["hours"].tolist()}
     extra = {"generations": res["generations"]}
-    entry = summarize_runs("evolution", env.name, hours, dur, dur, np.ones_like(dur), cfg["final_points"], extra)
+    n_ep = res["episodes"]  # [runs, generations]: a generation's points weigh by its episodes
+    entry = summarize_runs("evolution", env.name, hours, dur, dur * n_ep, n_ep, cfg["final_points"], extra)
     return entry, curve_, {"wall_s": res["wall_s"], "generations": res["generations"]}
 
 
