@@ -33,6 +33,7 @@ def test_cmac_tilings_are_table5s(coder):
     np.testing.assert_allclose(widths[[0, 5, 11]], [17.6777 / 6, 35.3553 / 11, 10.0], rtol=1e-4)
 
 
+@pytest.mark.slow  # compiles the tile coder and the learner: seconds on a busy 2-core CPU
 def test_cmac_step_is_alpha_over_active_tiles_and_bootstraps_unless_terminal(coder):
     ln = learners.cmac(coder, A, 0.125, 1.0, 1e-4)
     q_of = lambda lp, k, o: jnp.sum(lp["q"][k][coder.active_tiles(o)], axis=0)
@@ -118,6 +119,7 @@ def test_recorder_stores_masked_tuples_until_full():
     np.testing.assert_allclose(got["s2"][1], np.asarray(_obs(12)))
 
 
+@pytest.mark.slow  # compiles jax.random.choice and the mutations
 def test_evolution_keeps_the_elite_and_never_picks_a_zero_fitness_parent():
     pop = jnp.arange(6.0)[:, None] * jnp.ones((6, 4))
     fit = jnp.array([0.0, 0.0, 5.0, 1.0, 0.0, 0.0])
