@@ -1,7 +1,8 @@
 kind: srl
 experiment: srl_table3_quick
 description: >-
-  CPU-sized twin of configs/srl_table3.yaml (Table 3, network configuration): the 1D task,
+  A smoke run of the pipeline, not a result (at 16x16 the 1D task renders only a few distinct
+  images). CPU-sized twin of configs/srl_table3.yaml (Table 3, network configuration): the 1D task,
   16x16 images, conv configurations 1 and 2, a 1,500-image random dataset, 3 SRL epochs,
   PPO for 4,096 steps with 2 seeds on the learned states and the ground truth.
 table: network

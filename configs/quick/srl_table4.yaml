@@ -1,7 +1,8 @@
 kind: srl
 experiment: srl_table4_quick
 description: >-
-  CPU-sized twin of configs/srl_table4.yaml (Table 4, embedded dimension): the 1D task, 16x16
+  A smoke run of the pipeline, not a result (at 16x16 the 1D task renders only a few distinct
+  images). CPU-sized twin of configs/srl_table4.yaml (Table 4, embedded dimension): the 1D task, 16x16
   images, dims 2 and 20, a 1,500-image random dataset, 3 SRL epochs with conv configuration 1,
   PPO for 4,096 steps with 2 seeds.
 table: dimension

@@ -1,7 +1,8 @@
 kind: srl
 experiment: srl_table5_quick
 description: >-
-  CPU-sized twin of configs/srl_table5.yaml (Table 5, sample quality): the 1D task, 16x16
+  A smoke run of the pipeline, not a result (at 16x16 the 1D task renders only a few distinct
+  images). CPU-sized twin of configs/srl_table5.yaml (Table 5, sample quality): the 1D task, 16x16
   images, datasets of 1,500 images from a random policy and from PPO after one 512-step
   update (ppo_1e3), 3 SRL epochs (one compiled model for both), PPO for 4,096 steps, 2 seeds.
 table: sample_quality
