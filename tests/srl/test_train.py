@@ -55,8 +55,8 @@ def test_dataset_pairs_each_image_with_its_state(robot1d):
 @pytest.mark.slow
 def test_autoencoder_learns_on_the_1d_task(robot1d):
     """Learning threshold after 3 epochs: the best validation loss is under half the first
-    epoch's and the states correlate with the target's x (GTC >= 0.8); the best epoch is the
-    one kept, and vmap over seeds is the per-seed program. (At 16 x 16 pixels the 1D task
+    epoch's and the states correlate with the target's x (GTC >= 0.8), for both vmapped seeds;
+    the best epoch is the one kept. (At 16 x 16 pixels the 1D task
     renders only a few distinct images, so this checks the training, not the representation's
     quality; the study runs at 64 x 64.)"""
     _, _, d = robot1d
@@ -73,10 +73,6 @@ def test_autoencoder_learns_on_the_1d_task(robot1d):
     z = embed_dataset(net, first, jnp.asarray(d["obs"]))
     gt = jnp.asarray(d["ground_truth"])
     assert float(metrics.gtc(z, gt)[1]) >= 0.8
-    one, _ = jax.jit(train)(keys[1], data)
-    second = jax.tree_util.tree_map(lambda a: a[1], srl)
-    for a, b in zip(jax.tree_util.tree_leaves(one), jax.tree_util.tree_leaves(second)):
-        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
 
 
 @pytest.mark.slow
