@@ -213,7 +213,7 @@ TINY = {
     "experiment": "hrc_tiny",
     "seeds": 2,
     "dofs": [2],
-    "regimes": ["none", "one"],
+    "regimes": ["none", "one", "bad"],
     "ppo": {
         "static": {
             "total_steps": 256,
@@ -246,7 +246,7 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     assert pd_file.stat().st_mtime_ns == pd_written  # reused, not recomputed
     on_disk = json.loads((tmp_path / "hrc.json").read_text())
     assert on_disk["runs"] == json.loads(json.dumps(summary["runs"]))
-    assert [r["variant"] for r in on_disk["runs"]] == ["none", "one"]
+    assert [r["variant"] for r in on_disk["runs"]] == ["none", "one", "bad"]
     pd = np.asarray(on_disk["pd_alone"]["grid_return_mean"])
     assert pd.shape == (2, 3) and np.all((pd >= 0) & (pd <= 400))
     for run in on_disk["runs"]:
@@ -263,17 +263,21 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
         c = ex["eval_curve"]
         assert c["steps"] == [0, 128, 256] and np.asarray(c["seed_curves"]).shape == (2, 3)
         assert c["initial_mean"] == pytest.approx(np.mean(np.asarray(c["seed_curves"])[:, 0]), abs=2e-3)
-        # the grid at v = 1.5 too, beside PD alone there
-        vx = ex["v_extra"]
-        assert vx["v"] == [1.5] and np.asarray(vx["grid_return_mean"]).shape == (1, 2, 3)
-        assert vx["pd_alone_return_mean"][0] == pytest.approx(
-            np.mean(on_disk["pd_alone"]["v_extra"]["grid_return_mean"])
-        )
+        # bad, trained over v in [-1.5, 1.5], is on the grid at v = 1.5 too
+        assert ("v_extra" in ex) == (run["variant"] == "bad")
+    vx = on_disk["runs"][2]["extra"]["v_extra"]
+    assert vx["v"] == [1.5] and np.asarray(vx["grid_return_mean"]).shape == (1, 2, 3)
+    pd_fast = np.asarray(on_disk["pd_alone"]["v_extra"]["grid_return_mean"])  # PD alone at v = 1.5
+    assert pd_fast.shape == (1, 2, 3) and vx["pd_alone_return_mean"][0] == pytest.approx(pd_fast.mean())
     # none's curve ends with the final policy, human still (P = D = 0, v = 1) from the grid's two
-    # starts (curve_starts = trials, same seed): the alone cell's episodes exactly
+    # starts (curve_starts = trials, same seed): the alone cell's episodes, in another batch shape
+    # (float32 rounding, 8e-5 relative seen) and rounded to 3 decimals in hrc.json
     none = on_disk["runs"][0]["extra"]
     np.testing.assert_allclose(
-        np.asarray(none["eval_curve"]["seed_curves"])[:, -1], np.asarray(none["alone_returns"]).mean(-1), atol=2e-3
+        np.asarray(none["eval_curve"]["seed_curves"])[:, -1],
+        np.asarray(none["alone_returns"]).mean(-1),
+        rtol=2e-4,
+        atol=2e-3,
     )
     assert (tmp_path / "plots" / "eval_curves_one.png").stat().st_size > 1000
     for kind in ("heatmaps", "distributions", "learning_curves"):
@@ -291,7 +295,7 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
 
     exp = group_experiment(cfg, "dof2", suite_regimes(cfg.regimes, cfg.dofs))
     policies, env, params = final_policies(exp, tmp_path / "train" / "dof2")
-    assert jax.tree_util.tree_leaves(policies.net)[0].shape[0] == 4  # 2 regimes x 2 seeds
+    assert jax.tree_util.tree_leaves(policies.net)[0].shape[0] == 6  # 3 regimes x 2 seeds
     # greedy vs sampled over the same grid: the greedy half reproduces the suite's own numbers
     from scripts.hrc_eval_modes import main as eval_modes
 
@@ -328,7 +332,7 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     # assemble only (e.g. on a CPU after a GPU run): a group without results is listed, not trained
     import shutil
 
-    cfg_more = parse_suite(dict(TINY, regimes=["none", "one", "more_info_text"]))
+    cfg_more = parse_suite(dict(TINY, regimes=["none", "one", "bad", "more_info_text"]))
     capsys.readouterr()
     partial = run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)
     assert "not finished, left out (assemble only)" in capsys.readouterr().out
