@@ -1,6 +1,6 @@
 """SRL training (jaxrl_hrc.srl.train), datasets (.dataset) and the frozen-encoder envs
 (.obs_wrappers): transition indices, the minibatch layout, a learning threshold on the 1D
-task, best-epoch selection, vmap over seeds and the observation views."""
+task (two vmapped seeds), best-epoch selection and the observation views."""
 
 import jax
 import jax.numpy as jnp
