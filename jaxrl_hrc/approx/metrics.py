@@ -36,6 +36,9 @@ def knn_mse(embedding, states, k: int = 5, block: int = 1024):
     n = emb.shape[0]
     if emb.ndim == 1:
         emb = emb[:, None]
+    # distances do not change under a shift; centring keeps |a|^2 + |b|^2 - 2ab from cancelling
+    # in float32 when the embedding lies far from the origin
+    emb = emb - jnp.mean(emb, 0)
     sq = jnp.sum(emb**2, 1)
 
     def one_block(start):

@@ -69,3 +69,14 @@ def test_knn_mse_matches_brute_force():
     nn = np.argsort(d, 1)[:, :4]
     ref = np.mean([((s[i] - s[nn[i]]) ** 2).sum(-1).mean() for i in range(150)])
     assert float(knn_mse(e, s, k=4, block=64)) == pytest.approx(ref, rel=1e-4)
+
+
+def test_knn_mse_far_from_the_origin_equals_the_centred_value():
+    """A shift of the embedding by 1e4 changes no distance; float32 must not lose the
+    neighbours to cancellation (|a|^2 + |b|^2 - 2ab at 1e8 keeps ~3 digits of the 1e-2 gaps)."""
+    rng = np.random.default_rng(1)
+    s = rng.normal(size=(300, 2)).astype(np.float32)
+    e = (s + 0.01 * rng.normal(size=s.shape)).astype(np.float32)
+    near = float(knn_mse(e, s, k=5, block=128))
+    far = float(knn_mse(e + np.float32(1e4), s, k=5, block=128))
+    assert far == pytest.approx(near, rel=1e-3)
