@@ -189,6 +189,7 @@ _damage_args = (
 @given(*_damage_args)
 @example([np.zeros(0, np.float32)], 1, [])
 @example([np.arange(4, dtype=np.int32)], 0, [500])
+@example([np.zeros(0, np.float32)], 0, [44570])  # found by the deep tier: zipfile's NotImplementedError
 def test_checkpoint_damage_property(tmp_path_factory, leaves, cut, flips):
     prop_damage_is_detected_or_harmless(tmp_path_factory, leaves, cut, flips)
 

@@ -66,7 +66,8 @@ def save_checkpoint(path, carry, meta: dict) -> None:
 
 
 # what NumPy and zipfile raise for a file that is cut short or has bytes changed
-_READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError)
+# NotImplementedError: zipfile's answer to flipped header bits (a 'zip file version 13.6', 'compressed patched data')
+_READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError, NotImplementedError)
 
 
 def _open(path):
