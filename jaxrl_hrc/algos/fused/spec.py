@@ -42,6 +42,21 @@ def hash_uniform(key, counter, stream):
     return (h >> jnp.uint32(8)).astype(jnp.float32) * jnp.float32(1.0 / (1 << 24))
 
 
+ENV_FIELDS = (
+    "max_steps",
+    "step_reward",
+    "goal_reward",
+    "start_mode",
+    "goal_velocity",
+    "force",
+    "gravity",
+    "min_position",
+    "max_position",
+    "max_speed",
+    "goal_position",
+)  # MountainCarParams fields in FusedSpec.env order (the env vector of ``step.env_vector``)
+
+
 @dataclass(frozen=True)
 class FusedSpec:
     """Static layout of a fused run (hashable: a static argument)."""
@@ -115,22 +130,7 @@ def make_spec(
     if n_seeds % block:
         raise ValueError(f"n_seeds: must be a multiple of block={block}, got {n_seeds}")
     params = env.default_params() if params is None else params
-    fields = tuple(
-        (f, float(getattr(params, f)))
-        for f in (
-            "max_steps",
-            "step_reward",
-            "goal_reward",
-            "start_mode",
-            "goal_velocity",
-            "force",
-            "gravity",
-            "min_position",
-            "max_position",
-            "max_speed",
-            "goal_position",
-        )
-    )
+    fields = tuple((f, float(getattr(params, f))) for f in ENV_FIELDS)
     spec = FusedSpec(
         int(n_seeds),
         env.n_axes,

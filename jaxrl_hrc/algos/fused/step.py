@@ -13,6 +13,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxrl_hrc.algos.fused.spec import (
+    ENV_FIELDS,
     STREAM_RESET,
     FusedCarry,
     FusedSpec,
@@ -23,21 +24,6 @@ from jaxrl_hrc.algos.fused.spec import (
 def active_tiles(spec: FusedSpec, obs):
     """Active tiles int32[B, T] of obs (tuple of n_dims float32[B]), as TileCoder.active_tiles."""
     return spec.coder().group_tiles(list(obs))
-
-
-ENV_FIELDS = (
-    "max_steps",
-    "step_reward",
-    "goal_reward",
-    "start_mode",
-    "goal_velocity",
-    "force",
-    "gravity",
-    "min_position",
-    "max_position",
-    "max_speed",
-    "goal_position",
-)  # MountainCarParams fields in FusedSpec.env order (the env vector of ``env_vector``)
 
 
 def env_constants(spec: FusedSpec, envp=None) -> dict:
