@@ -90,3 +90,34 @@ def test_best_kind_on_swimmer():
     assert d.states.shape == (300, 6)
     # only one learner's rollout is kept
     assert len({int(i) // 300 for i in d.episode_id}) == 1
+
+
+def test_demo_backend_resolution(mc3d):
+    """auto is XLA off a GPU (so CPU collections stay those of the XLA program); fused where asked;
+    random and training-episode demonstrations are never fused; a bad name is a ConfigError."""
+    spec = demos.resolve_spec("demos", {"kind": "good"})
+    assert demos.demo_backend(mc3d, spec) == "xla"
+    assert demos.demo_backend(mc3d, dict(spec, q_static={"backend": "fused"})) == "fused"
+    rnd = demos.resolve_spec("demos", {"kind": "random", "q_static": {"backend": "fused"}})
+    assert demos.demo_backend(mc3d, rnd) == "xla"
+    with pytest.raises(ConfigError, match="backend"):
+        demos.demo_backend(mc3d, dict(spec, q_static={"backend": "cuda"}))
+
+
+@pytest.mark.slow
+def test_fused_demonstrators_collect_and_cache_apart(mc3d, tmp_path, monkeypatch):
+    """With q_static.backend fused (the kernel in Pallas' interpreter here) the demonstrators
+    train on the fused Trainer, their rollouts qualify as the XLA collection's do, the metadata
+    says which program trained them, and the cache keeps them apart from an XLA collection of
+    the same spec."""
+    q_static = {"backend": "fused", "n_tilings": 4, "tiles_per_dim": 4}
+    spec = {"kind": "good", "n_states": 20, "train_steps": 300, "n_learners": 2, "q_static": q_static,
+            "rollout_steps": 3000, "good_max_length": 2000, "max_rollouts": 2}  # fmt: skip
+    monkeypatch.setenv("JAXRL_HRC_CACHE", str(tmp_path / "cache"))
+    d = demos.get_demos(mc3d, spec)
+    assert d.meta["backend"] == "fused" and d.states.shape == (20, 4)
+    assert np.all(d.episode_length <= 2000) and np.all(np.isfinite(d.states))
+    _contiguous(d)
+    monkeypatch.setattr(demos, "demo_backend", lambda env, spec: "xla")  # the same spec, collected by XLA
+    assert demos.get_demos(mc3d, spec).meta["backend"] == "xla"
+    assert len(list((tmp_path / "cache" / "demos").glob("*.npz"))) == 2

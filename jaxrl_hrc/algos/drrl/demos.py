@@ -18,10 +18,16 @@ as Curran et al.'s code keeps them (``jaxrl_hrc.algos.drrl.training_demos``). Th
 demonstrators run on the env's default params updated by ``env_params`` (e.g. the swimmer's
 1,500-step episodes), for both sources.
 
-Collection is one jitted program: ``n_learners`` Q-learners trained in a ``vmap`` with
-``jaxrl_hrc.algos.qlearning``, then ``rollout_steps`` ε-greedy steps per learner; the states of
-qualifying episodes are selected in the jit by segment sums over episode ids. The host
-only checks the count (and retries with twice the rollout if too few qualified).
+Collection: ``n_learners`` Q-learners trained in a ``vmap``, then ``rollout_steps`` ε-greedy
+steps per learner; the states of qualifying episodes are selected in the jit by segment sums
+over episode ids. The host only checks the count (and rolls out again if too few qualified).
+The demonstrators' program is ``q_static.backend`` (default ``auto``, as ``qlearning``): on a GPU
+where the kernel covers their config, one fused launch of ``train_steps`` steps per learner
+(``jaxrl_hrc.algos.fused.trainer``; its own random streams, so such demonstrations are not those
+of an XLA collection and are cached under their own key); else, and always off a GPU, the XLA
+``lax.scan`` program, trained and rolled out in one jit as before (the same draws on every device
+that runs it). ``source: training`` records states inside the training scan and always uses the
+XLA program.
 
 Demonstrations are arrays plus metadata: ``save_demos(path)`` writes ``path.npz``
 (``states`` [N, n], ``episode_length`` [N], ``episode_id`` [N]) and ``path.json`` (env,
@@ -119,26 +125,54 @@ def env_id(env) -> str:
     return "/".join(parts)
 
 
-def _q_static(spec: dict, n_steps: int) -> dict:
+def _q_static(spec: dict, n_steps: int, backend: str = "xla") -> dict:
     return {
         "n_eval_episodes": 0,
         "max_episodes": 1,
         **spec["q_static"],
         "total_steps": n_steps,
         "steps_per_update": n_steps,
-        "backend": "xla",  # the same demonstration draws on every device
+        "backend": backend,
     }
 
 
-def collect_fns(env, spec: dict, rollout_steps: int):
+def demo_backend(env, spec: dict) -> str:
+    """The demonstrators' program, "xla" or "fused": ``q_static.backend`` (default auto) resolved
+    by ``qlearning.resolve_backend`` on the bare env; "xla" for ``random`` (nothing is trained)
+    and for ``source: training`` (states are recorded inside the XLA training scan)."""
+    if spec["kind"] == "random" or spec["source"] == "training":
+        return "xla"
+    bare = env.env if isinstance(env, AutoReset) else env
+    backend = spec["q_static"].get("backend", "auto")
+    return qlearning.resolve_backend(qlearning.resolve_static(_q_static(spec, spec["train_steps"], backend)), bare)
+
+
+def _fused_train(bare, spec: dict, params):
+    """``train(key) -> weights [L, F, A]``: the ``L`` demonstrators as fused Trainers (one
+    launch of ``train_steps`` steps each, vmapped), on the XLA program's table layout."""
+    from jaxrl_hrc.algos.fused.trainer import make_fused_trainer
+
+    cfg = qlearning.resolve_static(_q_static(spec, spec["train_steps"], "fused"))
+    trainer = make_fused_trainer(cfg, bare)
+    hp = qlearning.resolve_hparams(spec["q_hparams"])
+
+    def one(key):
+        return trainer.update(trainer.init(key, hp, params), hp, params).weights
+
+    return lambda key: jax.vmap(one)(jax.random.split(key, spec["n_learners"]))
+
+
+def collect_fns(env, spec: dict, rollout_steps: int, backend: str = "xla"):
     """Jittable ``(train(key) -> weights [L, F, A] | None, rollout(key, weights) -> rows)``.
 
     ``rows`` = (states [L*M, n], episode length, episode id, qualifies) for the ``L``
     learners' ``M = rollout_steps`` steps each, time-major; the host keeps the
-    qualifying rows in order.
+    qualifying rows in order. ``backend``: the demonstrators' training program (``demo_backend``).
     """
     bare = env.env if isinstance(env, AutoReset) else env
-    auto = AutoReset(bare)
+    # rollouts in the env's form that compiles fastest (the swimmer's substeps in a loop, not
+    # unrolled: same dynamics; the very same program on a CPU), as qlearning.evaluate's episodes
+    auto = AutoReset(bare.for_evaluation())
     params = demo_params(bare, spec)
     n_actions = bare.action_space(params).n
     kind, n_learners = spec["kind"], spec["n_learners"]
@@ -150,9 +184,13 @@ def collect_fns(env, spec: dict, rollout_steps: int):
         qf = qlearning.LinearQ(coder.active_tiles, None, 1.0 / coder.n_active)
         hp = qlearning.resolve_hparams(spec["q_hparams"])
 
+    fused_train = _fused_train(bare, spec, params) if qf is not None and backend == "fused" else None
+
     def train(key):
         if qf is None:
             return None
+        if fused_train is not None:
+            return fused_train(key)
         carry, _ = jax.vmap(q_train, (0, None, None))(jax.random.split(key, n_learners), hp, params)
         return carry.weights
 
@@ -206,11 +244,16 @@ def collect(env, spec) -> Demos:
         return _collect_training(env, spec)
     n = spec["n_states"]
     steps = spec["rollout_steps"] or max(-(-4 * n // spec["n_learners"]), 1)
-    train, rollout = collect_fns(env, spec, steps)
+    backend = demo_backend(env, spec)
+    train, rollout = collect_fns(env, spec, steps, backend)
     k_train, k_roll = jax.random.split(jax.random.PRNGKey(spec["seed"]))
-    weights, rows = jax.jit(lambda k1, k2: (lambda w: (w, rollout(k2, w)))(train(k1)))(k_train, k_roll)
-    parts, have, i = [], 0, 0
     more = jax.jit(rollout)
+    if backend == "fused":  # training, then the rollout program that also serves the retries
+        weights = jax.jit(train)(k_train)
+        rows = more(k_roll, weights)
+    else:
+        weights, rows = jax.jit(lambda k1, k2: (lambda w: (w, rollout(k2, w)))(train(k1)))(k_train, k_roll)
+    parts, have, i = [], 0, 0
     while True:
         states, length, ep, ok = (np.asarray(x) for x in rows)
         parts.append((states[ok], length[ok], ep[ok] + i * steps * spec["n_learners"]))
@@ -234,6 +277,7 @@ def collect(env, spec) -> Demos:
         "dtype": str(states.dtype),
         "rollouts": i,
         "rollout_steps": steps,
+        "backend": backend,
         "qualifying_states": have,
         "mean_episode_length": float(length.mean()),
     }
@@ -295,7 +339,10 @@ def get_demos(env, spec) -> Demos:
     dtype = str(jnp.zeros(()).dtype)
     defaults = {k: DEMO_SCHEMA[k].default for k in _NEW_KEYS}
     key_spec = {k: v for k, v in spec.items() if not (k in defaults and v == defaults[k])}
-    blob = json.dumps({"env": env_id(env), "spec": key_spec, "dtype": dtype}, sort_keys=True)
+    key = {"env": env_id(env), "spec": key_spec, "dtype": dtype}
+    if demo_backend(env, spec) == "fused":  # other draws than the XLA program's: their own entry
+        key["backend"] = "fused"
+    blob = json.dumps(key, sort_keys=True)
     path = cache_dir() / f"{spec['kind']}_{spec['n_states']}_{hashlib.sha256(blob.encode()).hexdigest()[:16]}"
     if path.with_suffix(".npz").exists():
         return load_demos(path)
