@@ -6,9 +6,14 @@
 For each case (an env's figure config, ``configs/idrrl_*.yaml``) and algorithm (its Q-learning,
 IDRRL and DRRL variants) builds the Trainer with ``backend: xla`` and, where the fused kernel
 covers the config, ``backend: fused``, jits one vmapped update of ``--steps`` env steps per seed
-with evaluations off (the engine's program less the NaN check), compiles it (``compile_s``:
-lowering + compilation), runs it once and times ``--repeats`` more calls (median and best).
-Both backends run in this process on this card, one after the other. DRRL/IDRRL variants use
+with evaluations off (the engine's program less the NaN check), lowers it (``lower_s``), compiles
+it (``compile_s``), runs it once and times ``--repeats`` more calls (median and best). Every
+program is lowered first and compiled in ``--workers`` host threads at once (the swimmers' first,
+so that their long compiles overlap the other rows' timing; ``compile_s`` is then the wall time
+of a compile that shared the host's cores); the timed calls run one after another, in the
+order of the rows (``compiles_in_flight``: compiles, and a preparation, still running meanwhile on host threads;
+programs are prepared, lowered, in one thread beside the timing, the swimmers' first).
+Both backends run in this process on this card. DRRL/IDRRL variants use
 random demonstrations (10,000 states, seed 0) whatever their config says: a step's cost does
 not depend on the PCA's numbers, and the demonstrations are then drawn in a second instead of
 trained. IDRRL is timed twice: from the start (stage 0, where the fused kernel reads only the
@@ -28,7 +33,10 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import os
+import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import jax
 import jax.numpy as jnp
@@ -91,25 +99,49 @@ def _time(update, carry, repeats: int) -> tuple[list, object]:
     return times, carry
 
 
-def measure(v, backend: str, seeds: int, steps: int, repeats: int, stages=("first",), env_over=None, **over):
-    """Rows (one per IDRRL start stage in ``stages``): the vmapped update's compile time (once)
-    and µs per step at ``seeds`` learners; ``env_over``/``over``: env static / static overrides."""
+def prepare(v, backend: str, seeds: int, steps: int, repeats: int, name: str, env_over=None, **over):
+    """``(row, job)``: the row's labels and the update lowered from the carry's shapes (nothing is
+    allocated; ``job`` None where the fused kernel does not cover the config). ``build_s``: the
+    Trainer's construction (IDRRL: its demonstrations and PCA); ``lower_s``: tracing + lowering.
+    ``name`` names the jitted function, so that its XLA module (and PTX) can be found in a dump."""
     env, params = _env(v, **(env_over or {}))
     static = _static(v, backend, steps, repeats, **over)
     row = {"env": v.env_name, "algo": v.algo, "variant": v.name, "backend": backend, "seeds": seeds, "steps": steps}
     row.update(over, **(env_over or {}))
+    t0 = time.perf_counter()
     try:
         trainer = get_algorithm(v.algo).make_trainer(static, env)
     except ConfigError as err:  # the fused kernel does not cover this config
-        return [dict(row, unavailable=str(err))]
+        return dict(row, unavailable=str(err)), None
+    build_s = time.perf_counter() - t0
     hp = {k: jnp.float32(x) for k, x in v.hparams.items()}
     keys = jax.random.split(jax.random.PRNGKey(0), seeds)
     init = jax.jit(jax.vmap(lambda k: trainer.init(k, hp, params)))
-    carry = init(keys)
+
+    def step(c):
+        return jax.vmap(lambda x: trainer.update(x, hp, params))(c)
+
+    step.__name__ = step.__qualname__ = name
     t0 = time.perf_counter()
     # donated, as the engine's chunks are: else every call copies the table and logs it aliases
-    update = jax.jit(jax.vmap(lambda c: trainer.update(c, hp, params)), donate_argnums=0).lower(carry).compile()
-    compile_s = time.perf_counter() - t0
+    lowered = jax.jit(step, donate_argnums=0).lower(jax.eval_shape(init, keys))
+    row.update(module=f"jit_{name}", build_s=round(build_s, 2), lower_s=round(time.perf_counter() - t0, 2))
+    return row, {"lowered": lowered, "init": init, "keys": keys}
+
+
+def compile_job(job: dict) -> dict:
+    """Compiles ``job["lowered"]`` (in a worker thread: XLA compiles outside the GIL)."""
+    t0 = time.perf_counter()
+    job["update"] = job.pop("lowered").compile()
+    job["compile_s"] = time.perf_counter() - t0
+    return job
+
+
+def measure(row: dict, job: dict, repeats: int, stages=("first",), in_flight: int = 0) -> list[dict]:
+    """Rows (one per IDRRL start stage in ``stages``) of a compiled job: µs per step at the
+    row's seeds (median and best of ``repeats`` calls after a first one); ``in_flight``: other
+    compiles still running in this process while it was timed (host threads, not the card)."""
+    init, keys, update, steps, seeds = job["init"], job["keys"], job["update"], row["steps"], row["seeds"]
     rows = []
     for stage in stages:
         carry = init(keys) if stage == "first" else _last_stage(init(keys))
@@ -118,12 +150,14 @@ def measure(v, backend: str, seeds: int, steps: int, repeats: int, stages=("firs
         first_s = time.perf_counter() - t0
         times, carry = _time(update, carry, repeats)
         n_ep, mean_ret = _returns(carry)
+        del carry
         med = float(np.median(times))
         r = dict(row, stage=stage) if len(stages) > 1 else dict(row)
         rows.append(
             dict(
                 r,
-                compile_s=round(compile_s, 2),
+                compile_s=round(job["compile_s"], 2),
+                compiles_in_flight=in_flight,
                 first_call_s=round(first_s, 3),
                 us_per_step=round(med / steps * 1e6, 3),
                 us_per_step_best=round(min(times) / steps * 1e6, 3),
@@ -193,17 +227,41 @@ def _variant(case: str, algo: str):
     return next(x for x in load_config(path).variants if x.name == name)
 
 
-def _rows(fn, *args, **kw) -> list[dict]:
-    t0 = time.time()
+def _safe(fn, *args, **kw):
     try:
-        rows = fn(*args, **kw)
-        rows = rows if isinstance(rows, list) else [rows]
+        return fn(*args, **kw)
     except Exception as err:  # one failing row keeps the others
-        rows = [{"args": [str(x) for x in args[1:]], **kw, "error": f"{type(err).__name__}: {err}"}]
+        return {"error": f"{type(err).__name__}: {err}"}
+
+
+def _plan(a) -> list[tuple]:
+    """``(section, case, row labels, job, stages)`` in the order the rows are written:
+    the figure cases' rows, the MC3D scaling rows, the Swimmer6 ablation."""
+    plan = []
+    backends = a.backends.split(",")
+    for case in a.cases.split(","):
+        for algo in a.algos.split(","):
+            v = _variant(case, algo)
+            stages = ("first", "last") if algo == "idrrl" else ("first",)
+            for b in backends if v is not None else ():
+                plan.append(("results", case, (v, b, a.seeds, a.steps, a.repeats, f"{case}_{algo}_{b}"), {}, stages))
+    for n in [int(x) for x in a.scaling.split(",") if x]:
+        for b in backends:
+            args = (_variant("mc3d", "q"), b, n, a.scaling_steps, a.repeats, f"scaling_{n}_{b}")
+            plan.append(("scaling", "mc3d", args, {"table_size": 4096}, ("first",)))
+    if a.ablate:  # what a Swimmer6 step's time is made of
+        for i, (env_over, over) in enumerate((({"n_substeps": 1}, {}), ({}, {"n_tilings": 8}))):
+            args = (_variant("swimmer6", "q"), "fused", a.seeds, a.steps, a.repeats, f"ablate{i}_swimmer6")
+            plan.append(("ablation", "swimmer6", args, dict(over, env_over=env_over), ("first",)))
+    return plan
+
+
+def _emit(a, doc: dict, section: str, case: str, rows: list, t0: float) -> None:
     for r in rows:
-        r["wall_s"] = round(time.time() - t0, 1)
-        print(json.dumps(r), flush=True)
-    return rows
+        r.update(case=case, wall_s=round(time.time() - t0, 1))
+        print(json.dumps(r, default=str), flush=True)
+    doc.setdefault(section, []).extend(rows)
+    write(a, doc)
 
 
 def main():
@@ -218,32 +276,49 @@ def main():
     ap.add_argument("--scaling", default="", help="comma-separated seed counts for MC3D Q agent-steps/s")
     ap.add_argument("--scaling-steps", type=int, default=2000)
     ap.add_argument("--check", action="store_true", help="also compare the kernel with its reference per case")
-    ap.add_argument("--ablate", action="store_true", help="Swimmer6 Q fused with 1 Euler substep and/or 8 tilings")
+    ap.add_argument("--ablate", action="store_true", help="Swimmer6 Q fused with 1 Euler substep or 8 tilings")
+    ap.add_argument("--workers", type=int, default=0, help="compile threads (0: half the host's cores)")
     a = ap.parse_args()
-    doc = {"results": [], "scaling": [], "fused_check": []}
-    for case in a.cases.split(","):
-        for algo in a.algos.split(","):
-            v = _variant(case, algo)
-            stages = ("first", "last") if algo == "idrrl" else ("first",)
-            for backend in a.backends.split(",") if v is not None else ():
-                rows = _rows(measure, v, backend, a.seeds, a.steps, a.repeats, stages=stages)
-                doc["results"] += [dict(r, case=case) for r in rows]
-                write(a, doc)
-    v = _variant("mc3d", "q")
-    for n in [int(x) for x in a.scaling.split(",") if x]:
-        for backend in a.backends.split(","):
-            doc["scaling"] += _rows(measure, v, backend, n, a.scaling_steps, a.repeats, table_size=4096)
-            write(a, doc)
-    for env_over, over in (
-        (({"n_substeps": 1}, {}), ({}, {"n_tilings": 8}), ({"n_substeps": 1}, {"n_tilings": 8})) if a.ablate else ()
-    ):  # what a Swimmer6 step's time is made of
-        doc["ablation"] = doc.get("ablation", [])
-        doc["ablation"] += _rows(measure, _variant("swimmer6", "q"), "fused", a.seeds, a.steps, a.repeats,
-                                 env_over=env_over, **over)  # fmt: skip
-        write(a, doc)
+    doc, t_start = {"results": [], "scaling": [], "fused_check": []}, time.time()
+    workers = a.workers or max(1, (os.cpu_count() or 2) // 2)
+    plan = _plan(a)
+    # slowest compiles first (the swimmers', Swimmer6 first), so that they overlap the rest's timing
+    order = sorted(range(len(plan)), key=lambda i: -{"swimmer6": 2, "swimmer3": 1}.get(plan[i][1], 0))
+    sys.setswitchinterval(1e-4)  # the preparing thread then delays a timed call's dispatch by <= 0.1 ms
+    futures, compiles = {}, []
+
+    def prep(i):  # in the one preparing thread, in ``order``; its compile goes to the pool
+        section, case, args, over, _ = plan[i]
+        over = dict(over)
+        env_over = over.pop("env_over", None)
+        out = _safe(prepare, *args, env_over=env_over, **over)
+        if isinstance(out, dict) or out[1] is None:
+            return out if isinstance(out, dict) else (out[0], None)
+        compiles.append(pool.submit(compile_job, out[1]))
+        return out[0], compiles[-1]
+
+    with ThreadPoolExecutor(workers) as pool, ThreadPoolExecutor(1) as preparer:
+        futures = {i: preparer.submit(prep, i) for i in order}
+        for i, (section, case, args, _, stages) in enumerate(plan):
+            got = futures.pop(i).result()
+            if isinstance(got, dict):  # prepare failed
+                _emit(a, doc, section, case, [dict(got, args=[str(x) for x in args[1:]])], t_start)
+                continue
+            row, fut = got
+            if fut is None:  # unavailable
+                _emit(a, doc, section, case, [row], t_start)
+                continue
+            job = _safe(fut.result)
+            if "error" in job:
+                _emit(a, doc, section, case, [dict(row, **job)], t_start)
+                continue
+            in_flight = sum(1 for f in compiles if not f.done()) + sum(1 for f in futures.values() if f.running())
+            rows = _safe(measure, row, job, a.repeats, stages, in_flight)
+            _emit(a, doc, section, case, rows if isinstance(rows, list) else [dict(row, **rows)], t_start)
+            del job
     for case in a.cases.split(",") if a.check else ():  # after every timing: a slow check cannot cost one
-        doc["fused_check"] += [dict(r, case=case) for r in _rows(check, _variant(case, "q"))]
-        write(a, doc)
+        out = _safe(check, _variant(case, "q"))
+        _emit(a, doc, "fused_check", case, [out], t_start)
 
 
 if __name__ == "__main__":
