@@ -127,8 +127,9 @@ def main() -> None:
     ap.add_argument("--arch", default="sm_90")
     a = ap.parse_args()
     rows, ptxas = profile(a.dump, a.arch)
-    files = sorted({os.path.splitext(f)[1] for f in glob.glob(os.path.join(a.dump, "**", "*"), recursive=True)})
-    doc = {"ptxas": ptxas, "arch": a.arch, "dump_file_types": files, "kernels": rows}
+    files = glob.glob(os.path.join(a.dump, "**", "*"), recursive=True)
+    ptx = [os.path.basename(f) for f in files if f.endswith(".ptx") and "_fused" in f]
+    doc = {"ptxas": ptxas, "arch": a.arch, "dump_files": len(files), "fused_ptx_files": ptx, "kernels": rows}
     if ptxas:
         doc["ptxas_version"] = subprocess.run([ptxas, "--version"], capture_output=True, text=True).stdout.strip()
     with open(a.out, "w") as f:

@@ -276,6 +276,7 @@ def main():
     ap.add_argument("--scaling", default="", help="comma-separated seed counts for MC3D Q agent-steps/s")
     ap.add_argument("--scaling-steps", type=int, default=2000)
     ap.add_argument("--check", action="store_true", help="also compare the kernel with its reference per case")
+    ap.add_argument("--check-cases", default="", help="the cases --check runs (default: --cases)")
     ap.add_argument("--ablate", action="store_true", help="Swimmer6 Q fused with 1 Euler substep or 8 tilings")
     ap.add_argument("--workers", type=int, default=0, help="compile threads (0: half the host's cores)")
     a = ap.parse_args()
@@ -316,7 +317,9 @@ def main():
             rows = _safe(measure, row, job, a.repeats, stages, in_flight)
             _emit(a, doc, section, case, rows if isinstance(rows, list) else [dict(row, **rows)], t_start)
             del job
-    for case in a.cases.split(",") if a.check else ():  # after every timing: a slow check cannot cost one
+    for case in (
+        (a.check_cases or a.cases).split(",") if a.check else ()
+    ):  # after every timing: a slow check cannot cost one
         out = _safe(check, _variant(case, "q"))
         _emit(a, doc, "fused_check", case, [out], t_start)
 

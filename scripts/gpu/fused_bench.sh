@@ -27,7 +27,8 @@
 # OUT, LIMIT (seconds), BUNDLE, GPU: see scripts/gpu/common.sh. Sizes (defaults are the full run):
 #   SEEDS=20 STEPS=10000 REPEATS=3 SCALING=1,4,16,64,256,1024,4096,16384 SCALING_STEPS=2000
 #   CASES=mc3d,mc4d,swimmer3,swimmer6 ALGOS=q,idrrl,drrl CHECK=1 ABLATE= (set CHECK empty to skip
-#   learner_step.py's --check; ABLATE=1 adds the Swimmer6 ablation) BENCH_LIMIT (default: LIMIT - 60)
+#   learner_step.py's --check, CHECK_CASES=mc3d,... to check only those; ABLATE=1 adds the Swimmer6
+#   ablation) BENCH_LIMIT (default: LIMIT - 60)
 #   MASKED_CONFIG=configs/quick/authors/curran_mc3d_fig2.yaml MASKED_VARIANTS=q,drrl_d1 MASKED_SEEDS=4
 #   FIGURES=configs/idrrl_figures.yaml FIG_MODE=parallel|sequential
 # A CPU dry run with tiny sizes (the kernel in Pallas' interpreter, quick configs):
@@ -49,10 +50,10 @@ export JAX_PLATFORMS=$GPU
 stamp start
 if has bench; then
   rm -rf "$DUMP"
-  XLA_FLAGS="--xla_dump_to=$DUMP --xla_dump_hlo_module_re=.*fused.*" \
+  XLA_FLAGS="${XLA_FLAGS:-} --xla_dump_to=$DUMP --xla_dump_hlo_module_re=.*fused.*" \
     timeout "${BENCH_LIMIT:-$(( $(left) - 60 ))}" python3 scripts/bench/learner_step.py --out "$OUT/learner_step.json" \
     --cases "$CASES" --algos "$ALGOS" --seeds "$SEEDS" --steps "$STEPS" --repeats "$REPEATS" --scaling "$SCALING" \
-    --scaling-steps "$SCALING_STEPS" ${CHECK:+--check} ${ABLATE:+--ablate} > "$OUT/logs/learner_step.log" 2>&1
+    --scaling-steps "$SCALING_STEPS" ${CHECK:+--check --check-cases "${CHECK_CASES:-$CASES}"} ${ABLATE:+--ablate} > "$OUT/logs/learner_step.log" 2>&1
   echo "learner_step rc=$?" >> "$OUT/jobs.txt"
   stamp bench_done
 fi
@@ -74,9 +75,10 @@ if has figures && [ "$(left)" -gt 20 ]; then
   s=$(date +%s)
   # which backend each variant resolves to here (backend auto: fused on a GPU where covered)
   timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1
-  i=0
+  i=0; n=$(echo $members | wc -w); per=$(( $(nproc) / n > 0 ? $(nproc) / n : 1 ))
   for cfg in $members; do  # one process per config, so that the collections overlap on the card
-    job "demos_$(basename "$cfg" .yaml)" $(( i % $(nproc) )) "$GPU" python3 scripts/collect_demos.py "$cfg"
+    c=$(( (i * per) % $(nproc) ))  # each on its own share of the host's cores (compiles)
+    job "demos_$(basename "$cfg" .yaml)" "$c-$(( c + per - 1 ))" "$GPU" python3 scripts/collect_demos.py "$cfg"
     i=$(( i + 1 ))
   done
   wait
