@@ -18,7 +18,7 @@ variants:
     low: &id001 [-3.2, -8.0, -3.2, -8.0, -3.2, -8.0, -3.2, -8.0, -3.2, -8.0, -3.2, -8.0]
     high: &id002 [3.2, 8.0, 3.2, 8.0, 3.2, 8.0, 3.2, 8.0, 3.2, 8.0, 3.2, 8.0]
     total_steps: 150000000
-    steps_per_update: 750000
+    steps_per_update: 150000
     n_tilings: 32
     tiles_per_dim: 10
     n_eval_episodes: 2
@@ -36,7 +36,7 @@ variants:
     low: *id001
     high: *id002
     total_steps: 150000000
-    steps_per_update: 750000
+    steps_per_update: 150000
     n_tilings: 32
     tiles_per_dim: 10
     n_eval_episodes: 2
@@ -59,4 +59,4 @@ variants:
     max_stage_episodes: 0
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 sweep: {seeds: 20}
-run: {chunks: 200, final_window: 20}
+run: {chunks: 1000, final_window: 20}

@@ -1,98 +1,149 @@
 #!/usr/bin/env bash
 # Curran et al. 2016, Figs. 2-7, at the authors' length (configs/paper/ and configs/authors/, 20 runs
-# each), as time-limited chunks that resume from checkpoints. Every config x variant is its own
-# `jaxrl-hrc run --variant V --resume` process, all started at once: the Mountain Car 3D DRRL/IDRRL
-# runs on the host's CPU cores (one pinned core each, a 20-seed step is latency bound there as on the
-# card), the rest on the card under MPS. At LIMIT each run gets SIGTERM, finishes the chunk in flight,
-# writes its checkpoint and stops; a run that did not finish then gets prefix tables from its last
-# checkpoint (jaxrl_hrc.studies.curran.prefix: metrics.parquet, eval.parquet, prefix.json with the
-# updates and episodes done). Last, the figure data (jaxrl_hrc.studies.curran) of each figure: the
-# authors' block metric and our greedy evaluations, both config sets, as JSON (FIG_OPTS="" adds the
-# PNG where matplotlib is installed; the GPU host has none, the PNGs are drawn from the JSON's tables).
+# each), as time-limited runs that resume from checkpoints. Every config x variant is its own
+# `jaxrl-hrc run --variant V --resume` process on the card (backend fused, BACKEND=xla for the XLA
+# programs), all started at once under MPS. At LIMIT - MARGIN each run gets SIGTERM, finishes the
+# chunk in flight, writes its checkpoint and stops; a run that did not finish then gets prefix
+# tables from that checkpoint (jaxrl_hrc.studies.curran.prefix: metrics.parquet, eval.parquet,
+# prefix.json with the updates and episodes done). Last, the figure data (jaxrl_hrc.studies.curran)
+# of each figure: the authors' block metric and our greedy evaluations, both config sets, as JSON.
 #
-#   LIMIT=480 OUT=runs/curran_paper BUNDLE=... bash scripts/gpu/curran_paper.sh
+#   LIMIT=300 OUT=runs/curran_paper bash scripts/gpu/curran_paper.sh
 #
 # Continue: the same command with the same OUT on a machine that holds its checkpoints (--resume
-# picks each run up at its last chunk; finished runs are skipped by their summary.json).
-# OUT, LIMIT (seconds, default 3600), BUNDLE, GPU: scripts/gpu/common.sh. The runs get SIGTERM at
-# LIMIT - MARGIN (default 100 s: a chunk, <= ~45 s on an H100, plus the post-processing), so the whole
-# script ends by about LIMIT. MPS=0: no MPS daemon of its own (another job on the card runs it).
-# SETS (default "paper authors"); SPECS="FIG:VARIANT,... ..." (default: every figure; Fig. 3's
-# Q-learning curve is Fig. 2's q, Fig. 4's 10,000 random states are Fig. 3's idrrl_random);
-# CPU_RUNS: FIG or FIG_VARIANT names run on CPU cores (default: the MC3D DRRL/IDRRL runs);
-# CFG_DIR (default configs; configs/quick for a dry run); JAXRL_HRC_CACHE: the demonstrations
-# (default runs/curran_demos, filled by scripts/collect_demos.py on configs/{paper,authors}/*.yaml).
-# A CPU dry run (minutes): GPU=cpu CFG_DIR=configs/quick LIMIT=200 OUT=/tmp/o SPECS="mc3d_fig2:q,drrl_d2" bash scripts/gpu/curran_paper.sh
+# picks each run up where it stopped; finished runs are skipped by their summary.json).
+#
+# What comes back from a call that may be cut: $OUT/curran_paper.tgz, rewritten (atomically) every
+# PACK_S seconds (default 30) and at the end, holds every small file under $OUT (summaries,
+# prefix.json, eval tables, figure JSON, logs, the demonstrations; no checkpoints, and per-episode
+# tables only below 4 MB), so a call cut short still returns what had finished.
+#
+# Environment: OUT, LIMIT (seconds, default 3600), BUNDLE, GPU: scripts/gpu/common.sh.
+#   MARGIN     the runs get SIGTERM at LIMIT - MARGIN (default 60 s: the chunk in flight, <= ~10 s
+#              on an H100 with the configs' chunks, its checkpoint, the prefix tables, figure data)
+#   EARLY      "SET_FIG_V:SECONDS ..." runs stopped that many seconds before the others (default:
+#              the paper set's Swimmer6 IDRRL, whose checkpoint of 9 hashed stage tables is ~22 GB)
+#   SETS       default "paper authors"
+#   SPECS      "FIG:VARIANT,... ..." (default: every figure; Fig. 3's Q-learning curve is Fig. 2's q,
+#              Fig. 4's 10,000 random states are Fig. 3's idrrl_random)
+#   SKIP       SET_FIG_V runs not started (default: the authors' swimmer IDRRL, whose demonstrations
+#              are the states of a whole Q-learning baseline run: 75M / 150M XLA steps before its
+#              learning starts, more than a call)
+#   BACKEND    static.backend of every run (default fused: a config the kernel does not cover fails
+#              at once with the reason instead of running slowly; auto / xla)
+#   CKPT_EVERY 1: a checkpoint after every chunk (default 0: only when stopped by the signal)
+#   CPU_RUNS   FIG or FIG_VARIANT names run on host cores instead (default none)
+#   CFG_DIR    default configs; configs/quick for a dry run
+#   JAXRL_HRC_CACHE  the demonstrations (default $OUT/demo_cache, packed with the results);
+#              DEMOS_FROM: a folder of demonstrations collected elsewhere, e.g. an earlier call's
+#              demo_cache (its demos/ is copied in first: the files this host would collect, keyed
+#              by env, spec, dtype and demonstrator backend)
+#   DEMO_LIMIT seconds each demonstration chain may take (default: until LIMIT - MARGIN)
+#   DROP_CHECKPOINTS=1 removes the checkpoints at the end (no continuation on this host)
+# A CPU dry run (minutes): GPU=cpu CFG_DIR=configs/quick LIMIT=150 MARGIN=40 OUT=/tmp/o SPECS="mc3d_fig2:q,drrl_d2" bash scripts/gpu/curran_paper.sh
 set -u
-export JAXRL_HRC_CACHE=${JAXRL_HRC_CACHE:-$PWD/runs/curran_demos}
+cache=${JAXRL_HRC_CACHE:-}
 source scripts/gpu/common.sh
-# the runs stop MARGIN seconds before LIMIT (SIGTERM, then the chunk in flight and its checkpoint), so
-# that the prefix tables, the figure data and the summary are written by LIMIT as well
-MARGIN=${MARGIN:-100}
+export JAXRL_HRC_CACHE=${cache:-$OUT/demo_cache}  # under OUT: the demonstrations travel back in the tarball
+MARGIN=${MARGIN:-60}
 left() { echo $(( LIMIT - MARGIN - ($(date +%s) - T0) )); }
 CFG_DIR=${CFG_DIR:-configs}
 SETS=${SETS:-paper authors}
 SPECS=${SPECS:-mc3d_fig2:q,drrl_d1,drrl_d2,drrl_d3 mc3d_fig3:idrrl_good,idrrl_bad,idrrl_random \
 mc3d_fig4:idrrl_random_1k,idrrl_random_25k mc4d_fig5:q,idrrl_good swimmer3_fig6:q,idrrl swimmer6_fig7:q,idrrl}
-CPU_RUNS=${CPU_RUNS-mc3d_fig2_drrl_d3 mc3d_fig3 mc3d_fig4}  # set but empty: none on the CPU
-# SKIP: SET_FIG_VARIANT runs not started (default: the authors' swimmer IDRRL, whose demonstrations are the
-# states of a whole Q-learning baseline run: 75M / 150M steps before learning starts)
+CPU_RUNS=${CPU_RUNS:-}
 SKIP=${SKIP:-authors_swimmer3_fig6_idrrl authors_swimmer6_fig7_idrrl}
+EARLY=${EARLY:-paper_swimmer6_fig7_idrrl:60}
+BACKEND=${BACKEND:-fused}
+PACK_S=${PACK_S:-30}
+CKPT=false; [ "${CKPT_EVERY:-0}" = 1 ] && CKPT=true
 RUN="python3 -m jaxrl_hrc.engine.cli run"
+if [ -n "${DEMOS_FROM:-}" ] && [ -d "$DEMOS_FROM/demos" ]; then
+  mkdir -p "$JAXRL_HRC_CACHE/demos" && cp -rn "$DEMOS_FROM/demos/." "$JAXRL_HRC_CACHE/demos/"
+fi
+{ echo "start $(date -u +%FT%TZ) limit=$LIMIT margin=$MARGIN backend=$BACKEND"; git log -1 --format=%H 2>/dev/null; } > "$OUT/batch.txt"
+pack() {  # the small files under OUT into OUT/curran_paper.tgz (written whole, then renamed)
+  ( cd "$OUT" && find . -type f ! -path '*/checkpoints/*' ! -name '*.tgz*' \( -path './demo_cache/*' -o ! -name '*.npz*' \) -size -4M -print0 |
+      tar czf curran_paper.tgz.tmp --null -T - 2>/dev/null && mv -f curran_paper.tgz.tmp curran_paper.tgz )
+}
+( while sleep "$PACK_S"; do pack; done ) &
+PACKER=$!
+wait_runs() { local p; p=$(jobs -p | grep -vx "$PACKER"); [ -n "$p" ] && wait $p; true; }  # all but the packer
 [ "${MPS:-1}" = 1 ] && mps_start  # MPS=0 where another job on the card manages MPS
-# CPU runs get a core each (0, 1, ...); the card's runs share the cores left (their host threads)
-plan=""; n_cpu=0
+plan=""
 for set in $SETS; do
   for spec in $SPECS; do
     fig=${spec%%:*}
     for v in $(echo "${spec#*:}" | tr , " "); do
-      dir=$OUT/$set/$fig/$v
       case " $SKIP " in *" ${set}_${fig}_$v "*) continue ;; esac
-      [ -f "$dir/summary.json" ] && continue  # finished in an earlier job
-      plat=$GPU; case " $CPU_RUNS " in *" $fig "*|*" ${fig}_$v "*) plat=cpu; n_cpu=$(( n_cpu + 1 )) ;; esac
+      [ -f "$OUT/$set/$fig/$v/summary.json" ] && continue  # finished in an earlier job
+      plat=$GPU; case " $CPU_RUNS " in *" $fig "*|*" ${fig}_$v "*) plat=cpu ;; esac
       plan="$plan $set:$fig:$v:$plat"
     done
   done
 done
-n=$(nproc); gpu_cores=$(( n_cpu < n - 1 ? n_cpu : 0 ))-$(( n - 1 )); c=0; dirs=""; items=""
-for item in $plan; do  # the cores of each run: a CPU run one of its own, card runs share the rest
+n=$(nproc); c=0; dirs=""; items=""
+for item in $plan; do  # a CPU run gets a core of its own (0, 1, ...), card runs share them all
   IFS=: read -r set fig v plat <<< "$item"; dirs="$dirs $OUT/$set/$fig/$v"
-  if [ "$plat" = cpu ]; then cores=$(( c % n )); c=$(( c + 1 )); else cores=$gpu_cores; fi
+  if [ "$plat" = cpu ]; then cores=$(( c % n )); c=$(( c + 1 )); else cores=0-$(( n - 1 )); fi
   items="$items $set:$fig:$v:$plat:$cores"
 done
-start() {  # start SET FIG V PLAT CORES: one run in the background
-  job "${1}_${2}_$3" $5 $4 $RUN $CFG_DIR/$1/curran_$2.yaml --variant $3 --out $OUT/$1/$2/$3 --resume --set run.plots=false
+start() {  # start SET FIG V PLAT CORES: one run in the background, stopped EARLY seconds sooner
+  local early=0 e
+  for e in $EARLY; do [ "${e%%:*}" = "${1}_${2}_$3" ] && early=${e##*:}; done
+  MARGIN=$(( MARGIN + early )) job "${1}_${2}_$3" $5 $4 $RUN $CFG_DIR/$1/curran_$2.yaml --variant $3 \
+    --out $OUT/$1/$2/$3 --resume --set run.plots=false --set static.backend=$BACKEND --set run.checkpoint=$CKPT
 }
-# the Q-learning runs need no demonstrations: they start at once. Each chain of figures that share
-# demonstration specs (the MC3D figures; MC4D; each swimmer) collects its demonstrations on the host's
-# cores (scripts/collect_demos.py: the trainers are built, which fills the cache) and then starts its
-# DRRL / IDRRL runs, so no chain waits for another.
-for item in $items; do IFS=: read -r set fig v plat cores <<< "$item"; [ "$v" = q ] && start $set $fig $v $plat $cores; done
+# Runs whose demonstrations are recorded from a Q-learner's training (`source: training`, an XLA
+# scan: the Mountain Car good and bad sets, ~3M steps) wait for one collection per chain of runs
+# that share the spec (scripts/collect_demos.py on the host's cores builds the trainers, which
+# fills the cache; a hit costs nothing); every other run starts at once (Q-learning; random
+# states; the paper set's swimmer demonstrators, which train as fused Trainers inside the run).
+CHAINS=${CHAINS:-mc3d_fig2:drrl_d1,drrl_d2,drrl_d3+mc3d_fig3:idrrl_good mc3d_fig3:idrrl_bad mc4d_fig5:idrrl_good}
+chained=" "
+for chain in $CHAINS; do for part in $(echo $chain | tr + " "); do
+  for v in $(echo "${part#*:}" | tr , " "); do chained="$chained${part%%:*}_$v "; done; done; done
+for item in $items; do
+  IFS=: read -r set fig v plat cores <<< "$item"
+  case "$chained" in *" ${fig}_$v "*) ;; *) start $set $fig $v $plat $cores ;; esac
+done
 mkdir -p $OUT/demos_logs
 for set in $SETS; do
-  for chain in "mc3d_fig2 mc3d_fig3 mc3d_fig4" mc4d_fig5 swimmer3_fig6 swimmer6_fig7; do
+  for chain in $CHAINS; do
     mine=""; cfgs=""; vs=""
     for item in $items; do
       IFS=: read -r s f v plat cores <<< "$item"
-      [ "$s" = "$set" ] && [ "$v" != q ] && case " $chain " in *" $f "*) mine="$mine $item"; vs="$vs $v"
-        case " $cfgs " in *" $CFG_DIR/$s/curran_$f.yaml "*) ;; *) cfgs="$cfgs $CFG_DIR/$s/curran_$f.yaml" ;; esac ;; esac
+      [ "$s" = "$set" ] || continue
+      for part in $(echo $chain | tr + " "); do
+        [ "${part%%:*}" = "$f" ] && case ",${part#*:}," in *",$v,"*) mine="$mine $item"; vs="$vs $v"
+          case " $cfgs " in *" $CFG_DIR/$s/curran_$f.yaml "*) ;; *) cfgs="$cfgs $CFG_DIR/$s/curran_$f.yaml" ;; esac ;; esac
+      done
     done
     [ -z "$mine" ] && continue
-    ( JAX_PLATFORMS=cpu timeout "$(left)" python3 scripts/collect_demos.py $cfgs --variant $(echo $vs | tr ' ' '\n' | sort -u) \
-        > $OUT/demos_logs/${set}_${chain%% *}.log 2>&1
+    name=${set}_$(echo "${chain%%,*}" | tr -c 'A-Za-z0-9_\n' _)
+    ( lim=$(left); [ -n "${DEMO_LIMIT:-}" ] && [ "$DEMO_LIMIT" -lt "$lim" ] && lim=$DEMO_LIMIT
+      [ "$lim" -le 0 ] && exit 0  # no time left (timeout 0 would mean no limit)
+      s0=$(date +%s)
+      JAX_PLATFORMS=cpu timeout "$lim" python3 scripts/collect_demos.py $cfgs --variant $(echo $vs | tr ' ' '\n' | sort -u) \
+        > $OUT/demos_logs/$name.log 2>&1
+      echo "demos $name rc=$? wall_s=$(( $(date +%s) - s0 ))" >> $OUT/jobs.txt
       for item in $mine; do IFS=: read -r s f v plat cores <<< "$item"; start $s $f $v $plat $cores; done
       wait ) &
   done
 done
-wait
-[ "${MPS:-1}" = 1 ] && mps_stop
-# prefix tables of the runs that stopped at LIMIT (CPU, in parallel: building a trainer is host work)
-for dir in $dirs; do
+wait_runs
+# prefix tables of the runs that stopped at LIMIT, in parallel on the runs' platform: the trainer
+# is rebuilt from the run's config.yaml, its demonstrations come from the cache, whose key names
+# the demonstrators' backend (fused on a card), so the rebuild must resolve it as the run did
+for item in $items; do
+  IFS=: read -r set fig v plat cores <<< "$item"; dir=$OUT/$set/$fig/$v
   [ -f "$dir/summary.json" ] || [ ! -d "$dir/checkpoints" ] && continue
-  ( JAX_PLATFORMS=cpu timeout 120 python3 -m jaxrl_hrc.studies.curran.prefix "$dir" > "$dir/prefix.log" 2>&1 ) &
+  ( JAX_PLATFORMS=$plat timeout 120 python3 -m jaxrl_hrc.studies.curran.prefix "$dir" > "$dir/prefix.log" 2>&1 ) &
 done
-wait
-# figure data: both config sets of each figure in one PNG + JSON
+wait_runs
+[ "${MPS:-1}" = 1 ] && mps_stop
+pack
+# figure data: both config sets of each figure in one JSON (FIG_OPTS="" adds a PNG where matplotlib is)
 mkdir -p $OUT/figures
 for spec in $SPECS; do
   fig=${spec%%:*}; sets=""
@@ -102,17 +153,17 @@ for spec in $SPECS; do
     done
   done
   [ -n "$sets" ] && JAX_PLATFORMS=cpu timeout 60 python3 -m jaxrl_hrc.studies.curran $OUT/figures/$fig.png $sets \
-    --title "Curran et al. 2016 $fig" --json $OUT/figures/$fig.json ${FIG_OPTS:---no-plot} >> $OUT/figures/log.txt 2>&1
+    --title "Curran et al. 2016 $fig" --json $OUT/figures/$fig.json ${FIG_OPTS:---no-plot} >> $OUT/figures/log.txt 2>&1 &
 done
+wait_runs
 # the summary (docs/results/idrrl_paper.json's format) of every run with tables
 JAX_PLATFORMS=cpu timeout 60 python3 -m jaxrl_hrc.studies.curran.report $OUT > $OUT/idrrl_paper.json 2> $OUT/report.log
-# what each run reached (finished: summary.json; stopped: prefix.json)
-for dir in $dirs; do
-  if [ -f "$dir/summary.json" ]; then echo "$dir finished"; elif [ -f "$dir/prefix.json" ]; then echo "$dir prefix $(cat $dir/prefix.json)"; else echo "$dir nothing"; fi
-done | tee $OUT/status.txt
-# the checkpoints stay on this host for a continuation; they are too big to travel (50 MB-17 GB each).
-# DROP_TABLES=1 also removes the per-episode tables (megabytes each) once the figure data and the
-# summary above hold what the docs need
+for dir in $dirs; do  # what each run reached (finished: summary.json; stopped: prefix.json)
+  if [ -f "$dir/summary.json" ]; then echo "$dir finished"; elif [ -f "$dir/prefix.json" ]; then echo "$dir prefix $(cat $dir/prefix.json | tr -d '\n ')"; else echo "$dir nothing"; fi
+done > $OUT/status.txt
+echo "end $(date -u +%FT%TZ) wall_s=$(( $(date +%s) - T0 ))" >> "$OUT/batch.txt"
+kill $PACKER 2>/dev/null; wait $PACKER 2>/dev/null
+pack
+# the checkpoints stay on this host for a continuation (50 MB-22 GB each: too big to travel)
 [ "${DROP_CHECKPOINTS:-0}" = 1 ] && rm -rf $OUT/*/*/*/checkpoints
-[ "${DROP_TABLES:-0}" = 1 ] && rm -f $OUT/*/*/*/metrics.parquet
 exit 0
