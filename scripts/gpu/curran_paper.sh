@@ -30,7 +30,9 @@
 #              are the states of a whole Q-learning baseline run: 75M / 150M XLA steps before its
 #              learning starts, more than a call)
 #   BACKEND    static.backend of every run (default fused: a config the kernel does not cover fails
-#              at once with the reason instead of running slowly; auto / xla)
+#              at once with the reason instead of running slowly; auto / xla). A run that fails
+#              otherwise while FALLBACK_S (default 90) seconds are left runs again with xla (its
+#              failed folder kept as V.failed_fused)
 #   CKPT_EVERY 1: a checkpoint after every chunk (default 0: only when stopped by the signal)
 #   CPU_RUNS   FIG or FIG_VARIANT names run on host cores instead (default none)
 #   CFG_DIR    default configs; configs/quick for a dry run
@@ -88,11 +90,20 @@ for item in $plan; do  # a CPU run gets a core of its own (0, 1, ...), card runs
   if [ "$plat" = cpu ]; then cores=$(( c % n )); c=$(( c + 1 )); else cores=0-$(( n - 1 )); fi
   items="$items $set:$fig:$v:$plat:$cores"
 done
-start() {  # start SET FIG V PLAT CORES: one run in the background, stopped EARLY seconds sooner
-  local early=0 e
+launch() {  # launch BACKEND SET FIG V PLAT CORES: one run in the background, stopped EARLY seconds sooner
+  local early=0 e b=$1; shift
   for e in $EARLY; do [ "${e%%:*}" = "${1}_${2}_$3" ] && early=${e##*:}; done
   MARGIN=$(( MARGIN + early )) job "${1}_${2}_$3" $5 $4 $RUN $CFG_DIR/$1/curran_$2.yaml --variant $3 \
-    --out $OUT/$1/$2/$3 --resume --set run.plots=false --set static.backend=$BACKEND --set run.checkpoint=$CKPT
+    --out $OUT/$1/$2/$3 --resume --set run.plots=false --set static.backend=$b --set run.checkpoint=$CKPT
+}
+start() {  # start SET FIG V PLAT CORES; a run that fails (not finished, not stopped by the limit)
+  # while FALLBACK_S seconds are left is started again with the XLA programs in a fresh folder
+  ( launch $BACKEND "$@"; wait
+    rc=$(grep "^${1}_${2}_$3 rc=" $OUT/jobs.txt | tail -1 | sed 's/.* rc=\([0-9]*\).*/\1/')
+    case "$rc" in 0|124|143|"") exit 0 ;; esac
+    [ "$BACKEND" = xla ] || [ "$(left)" -lt "${FALLBACK_S:-90}" ] && exit 0
+    echo "${1}_${2}_$3 failed with backend $BACKEND (rc=$rc): again with xla" >> $OUT/jobs.txt
+    rm -rf "$OUT/$1/$2/$3.failed_$BACKEND"; mv "$OUT/$1/$2/$3" "$OUT/$1/$2/$3.failed_$BACKEND"; launch xla "$@"; wait ) &
 }
 # Runs whose demonstrations are recorded from a Q-learner's training (`source: training`, an XLA
 # scan: the Mountain Car good and bad sets, ~3M steps) wait for one collection per chain of runs

@@ -59,6 +59,59 @@ def _variant_metrics(cfg, v, run_dir: Path):
     return metrics, np.concatenate(flags), min(done), trainer, batch, points
 
 
+def longest_streak(converged) -> int:
+    """Longest run of consecutive True values in a 1-d boolean sequence."""
+    best = cur = 0
+    for c in np.asarray(converged, bool):
+        cur = cur + 1 if c else 0
+        best = max(best, cur)
+    return best
+
+
+def stage_record(metrics: dict, static: dict) -> dict | None:
+    """Per seed (lists over the batch): the stage reached, the episode each later stage began at
+    (-1: not reached), the median unchanged fraction of the last 100 episodes, the share of
+    episodes the transfer rule counts as converged and the longest streak of them (the rule needs
+    ``patience`` in a row). None for a learner without stages (Q-learning, DRRL)."""
+    if "episode_stage" not in metrics:
+        return None
+    threshold, strict = static.get("unchanged_threshold", 0.95), static.get("strict_threshold", False)
+    out = {"threshold": threshold, "strict": strict, "patience": static.get("patience", 1)}
+    rows = {
+        "final_stage": [],
+        "switch_episode": [],
+        "unchanged_median_last100": [],
+        "converged_share": [],
+        "longest_streak": [],
+    }
+    count = np.minimum(np.asarray(metrics["n_episodes"]), metrics["episode_unchanged"].shape[1])
+    for b in range(len(count)):
+        f = np.asarray(metrics["episode_unchanged"][b, : count[b]], np.float64)
+        conv = f > threshold if strict else f >= threshold
+        rows["final_stage"].append(int(np.asarray(metrics["stage"])[b]))
+        rows["switch_episode"].append(np.asarray(metrics["stage_switch_episode"])[b].astype(int).tolist())
+        rows["unchanged_median_last100"].append(float(np.median(f[-100:])) if f.size else None)
+        rows["converged_share"].append(float(conv.mean()) if f.size else None)
+        rows["longest_streak"].append(longest_streak(conv))
+    return dict(out, **rows)
+
+
+def stage_table(variant: str, seeds, metrics: dict) -> pa.Table:
+    """One row per recorded episode: variant, seed, episode, stage, unchanged fraction."""
+    count = np.minimum(np.asarray(metrics["n_episodes"]), metrics["episode_stage"].shape[1])
+    b_idx = np.repeat(np.arange(len(count)), count)
+    e_idx = np.concatenate([np.arange(c) for c in count]) if len(count) else np.zeros(0, int)
+    return pa.table(
+        {
+            "variant": pa.array([variant] * len(b_idx)),
+            "seed": pa.array(np.asarray(seeds)[b_idx].astype(np.int64)),
+            "episode": pa.array(e_idx.astype(np.int64)),
+            "stage": pa.array(np.asarray(metrics["episode_stage"])[b_idx, e_idx].astype(np.int64)),
+            "unchanged": pa.array(np.asarray(metrics["episode_unchanged"])[b_idx, e_idx].astype(np.float64)),
+        }
+    )
+
+
 def _loadable(raw: dict) -> dict:
     """A resolved ``config.yaml`` (each variant names its env) in the loader's form (one env)."""
     names = {v["env"]["name"] for v in raw["variants"]}
@@ -75,7 +128,7 @@ def write_prefix_tables(run_dir) -> dict:
     run_dir = Path(run_dir)
     raw = yaml.safe_load((run_dir / "config.yaml").read_text())
     cfg = parse_config(_loadable(raw))
-    ep_tables, ev_tables, summary = [], [], {}
+    ep_tables, ev_tables, st_tables, summary = [], [], [], {}
     for v in cfg.variants:
         got = _variant_metrics(cfg, v, run_dir)
         if got is None:
@@ -98,10 +151,16 @@ def write_prefix_tables(run_dir) -> dict:
             "episode_budget": int(v.static.get("episode_budget", 0)),
             "nan_runs": int(nan_flag.sum()),
         }
+        stages = stage_record(metrics, v.static)
+        if stages is not None:
+            summary[v.name]["stages"] = stages
+            st_tables.append(stage_table(v.name, batch.seeds, metrics))
     if ep_tables:
         results.write_parquet(run_dir / "metrics.parquet", pa.concat_tables(ep_tables, promote_options="default"))
     if ev_tables:
         results.write_parquet(run_dir / "eval.parquet", pa.concat_tables(ev_tables, promote_options="default"))
+    if st_tables:
+        results.write_parquet(run_dir / "stages.parquet", pa.concat_tables(st_tables))
     atomic_write_json(run_dir / "prefix.json", summary)
     return summary
 
