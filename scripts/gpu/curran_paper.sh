@@ -70,7 +70,7 @@ pack() {  # the small files under OUT into OUT/curran_paper.tgz (written whole, 
 }
 ( while sleep "$PACK_S"; do pack; done ) &
 PACKER=$!
-wait_runs() { local p; p=$(jobs -p | grep -vx "$PACKER"); [ -n "$p" ] && wait $p; true; }  # all but the packer
+wait_runs() { local p; p=$(jobs -p | grep -vx -e "$PACKER" -e "${WATCHDOG:-x}"); [ -n "$p" ] && wait $p; true; }  # all but packer and watchdog
 [ "${MPS:-1}" = 1 ] && mps_start  # MPS=0 where another job on the card manages MPS
 plan=""
 for set in $SETS; do
@@ -90,12 +90,31 @@ for item in $plan; do  # a CPU run gets a core of its own (0, 1, ...), card runs
   if [ "$plat" = cpu ]; then cores=$(( c % n )); c=$(( c + 1 )); else cores=0-$(( n - 1 )); fi
   items="$items $set:$fig:$v:$plat:$cores"
 done
-launch() {  # launch BACKEND SET FIG V PLAT CORES: one run in the background, stopped EARLY seconds sooner
-  local early=0 e b=$1; shift
-  for e in $EARLY; do [ "${e%%:*}" = "${1}_${2}_$3" ] && early=${e##*:}; done
-  MARGIN=$(( MARGIN + early )) job "${1}_${2}_$3" $5 $4 $RUN $CFG_DIR/$1/curran_$2.yaml --variant $3 \
-    --out $OUT/$1/$2/$3 --resume --set run.plots=false --set static.backend=$b --set run.checkpoint=$CKPT
+mkdir -p "$OUT/pids"
+launch() {  # launch BACKEND SET FIG V PLAT CORES: one run in the background under `timeout`, which
+  # sends one SIGTERM EARLY seconds before the others' (the run finishes its chunk, checkpoints and
+  # stops); its pid goes to OUT/pids for the hard stop below. Logged to jobs.txt as common.sh's job.
+  local early=0 e b=$1 name="${2}_${3}_$4" lim; shift
+  for e in $EARLY; do [ "${e%%:*}" = "$name" ] && early=${e##*:}; done
+  lim=$(( $(left) - early ))
+  if [ "$lim" -le 0 ]; then echo "$name rc=124 start_s=$(( $(date +%s) - T0 )) wall_s=0 platform=$4 cores=$5" >> "$OUT/jobs.txt"; return; fi
+  ( s=$(date +%s); [ "$4" = cpu ] && export XLA_FLAGS=""
+    JAX_PLATFORMS=$4 nice -n "${NICE:-0}" taskset -c "$5" timeout "$lim" $RUN $CFG_DIR/$1/curran_$2.yaml --variant $3 \
+      --out $OUT/$1/$2/$3 --resume --set run.plots=false --set static.backend=$b --set run.checkpoint=$CKPT \
+      > "$OUT/logs/$name.log" 2>&1 &
+    echo $! > "$OUT/pids/$name"; wait $!; rc=$?; rm -f "$OUT/pids/$name"
+    echo "$name rc=$rc start_s=$((s - T0)) wall_s=$(( $(date +%s) - s )) platform=$4 cores=$5 backend=$b" >> "$OUT/jobs.txt" ) &
 }
+# hard stop: a run still busy HARD seconds (default 25) before LIMIT (a chunk that outlived its
+# SIGTERM, e.g. one still compiling) gets a second SIGTERM through its `timeout`, which abandons the
+# chunk in flight at once (its last checkpoint stays), so that the post-processing ends by LIMIT
+( sleep $(( LIMIT - ${HARD:-25} - ($(date +%s) - T0) )) 2>/dev/null
+  busy=""
+  for f in "$OUT"/pids/*; do
+    [ -f "$f" ] && p=$(cat "$f") && kill -TERM "$p" 2>/dev/null && busy="$busy $p" && echo "hard stop $(basename "$f")" >> "$OUT/jobs.txt"
+  done
+  sleep 1; for p in $busy; do pkill -TERM -P "$p" 2>/dev/null; done ) &  # the runs themselves (timeout's children): a second signal
+WATCHDOG=$!
 start() {  # start SET FIG V PLAT CORES; a run that fails (not finished, not stopped by the limit)
   # while FALLBACK_S seconds are left is started again with the XLA programs in a fresh folder
   ( launch $BACKEND "$@"; wait
@@ -103,7 +122,8 @@ start() {  # start SET FIG V PLAT CORES; a run that fails (not finished, not sto
     case "$rc" in 0|124|143|"") exit 0 ;; esac
     [ "$BACKEND" = xla ] || [ "$(left)" -lt "${FALLBACK_S:-90}" ] && exit 0
     echo "${1}_${2}_$3 failed with backend $BACKEND (rc=$rc): again with xla" >> $OUT/jobs.txt
-    rm -rf "$OUT/$1/$2/$3.failed_$BACKEND"; mv "$OUT/$1/$2/$3" "$OUT/$1/$2/$3.failed_$BACKEND"; launch xla "$@"; wait ) &
+    rm -rf "$OUT/$1/$2/$3.failed_$BACKEND"
+    [ -d "$OUT/$1/$2/$3" ] && mv "$OUT/$1/$2/$3" "$OUT/$1/$2/$3.failed_$BACKEND"; launch xla "$@"; wait ) &
 }
 # Runs whose demonstrations are recorded from a Q-learner's training (`source: training`, an XLA
 # scan: the Mountain Car good and bad sets, ~3M steps) wait for one collection per chain of runs
@@ -173,7 +193,7 @@ for dir in $dirs; do  # what each run reached (finished: summary.json; stopped: 
   if [ -f "$dir/summary.json" ]; then echo "$dir finished"; elif [ -f "$dir/prefix.json" ]; then echo "$dir prefix $(cat $dir/prefix.json | tr -d '\n ')"; else echo "$dir nothing"; fi
 done > $OUT/status.txt
 echo "end $(date -u +%FT%TZ) wall_s=$(( $(date +%s) - T0 ))" >> "$OUT/batch.txt"
-kill $PACKER 2>/dev/null; wait $PACKER 2>/dev/null
+kill $PACKER $WATCHDOG 2>/dev/null; wait $PACKER $WATCHDOG 2>/dev/null
 pack
 # the checkpoints stay on this host for a continuation (50 MB-22 GB each: too big to travel)
 [ "${DROP_CHECKPOINTS:-0}" = 1 ] && rm -rf $OUT/*/*/*/checkpoints
