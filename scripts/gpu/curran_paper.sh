@@ -169,7 +169,8 @@ wait_runs
 for item in $items; do
   IFS=: read -r set fig v plat cores <<< "$item"; dir=$OUT/$set/$fig/$v
   [ -f "$dir/summary.json" ] || [ ! -d "$dir/checkpoints" ] && continue
-  ( JAX_PLATFORMS=$plat timeout 120 python3 -m jaxrl_hrc.studies.curran.prefix "$dir" > "$dir/prefix.log" 2>&1 ) &
+  plim=$(( LIMIT - ($(date +%s) - T0) - 25 )); [ "$plim" -lt 20 ] && plim=20  # the figures and summary after it
+  ( JAX_PLATFORMS=$plat timeout $plim python3 -m jaxrl_hrc.studies.curran.prefix "$dir" > "$dir/prefix.log" 2>&1 ) &
 done
 wait_runs
 [ "${MPS:-1}" = 1 ] && mps_stop
@@ -183,12 +184,12 @@ for spec in $SPECS; do
       [ -f "$OUT/$set/$fig/$v/metrics.parquet" ] && sets="$sets --set $set:$v=$OUT/$set/$fig/$v"
     done
   done
-  [ -n "$sets" ] && JAX_PLATFORMS=cpu timeout 60 python3 -m jaxrl_hrc.studies.curran $OUT/figures/$fig.png $sets \
+  [ -n "$sets" ] && JAX_PLATFORMS=cpu timeout 30 python3 -m jaxrl_hrc.studies.curran $OUT/figures/$fig.png $sets \
     --title "Curran et al. 2016 $fig" --json $OUT/figures/$fig.json ${FIG_OPTS:---no-plot} >> $OUT/figures/log.txt 2>&1 &
 done
 wait_runs
 # the summary (docs/results/idrrl_paper.json's format) of every run with tables
-JAX_PLATFORMS=cpu timeout 60 python3 -m jaxrl_hrc.studies.curran.report $OUT > $OUT/idrrl_paper.json 2> $OUT/report.log
+JAX_PLATFORMS=cpu timeout 30 python3 -m jaxrl_hrc.studies.curran.report $OUT > $OUT/idrrl_paper.json 2> $OUT/report.log
 for dir in $dirs; do  # what each run reached (finished: summary.json; stopped: prefix.json)
   if [ -f "$dir/summary.json" ]; then echo "$dir finished"; elif [ -f "$dir/prefix.json" ]; then echo "$dir prefix $(cat $dir/prefix.json | tr -d '\n ')"; else echo "$dir nothing"; fi
 done > $OUT/status.txt
