@@ -4,11 +4,14 @@ description: >-
   Haslum 2019 §4.3 and §5.1 in one command, on the Fetch-arm ball table: PPO for 1M env steps
   per learner, 5 seeds, regimes none/one/good/all/bad at 2-6 DOF plus robot_robot and both
   readings of §4.3.4 (more_info: the Fig. 5.17 caption's good ranges; more_info_text: the text's
-  P = 1, D = 0.2) at 5 DOF (7 static groups,
-  one jit each); every learner's policy kept every 61 updates (9 points) and evaluated with its
-  training partner from 10 standard starts (Figs. 5.2, 5.4); then every final policy with the PD
-  collaborator over the 10 x 10 P x D grid at v = 1.0 rad/s, 10 trials per cell from the same 10
-  starts, and, for the regimes trained over v in [-1.5, 1.5], the grid at v = -1.5 and 1.5 too.
+  P = 1, D = 0.2) at 5 DOF (7 static groups, each training all its regimes x seeds in one
+  vmapped program, 16 checkpointed chunks); every learner's policy kept every 61 updates
+  (9 points) and evaluated with its training partner from 10 standard starts (Figs. 5.2, 5.4);
+  then every final policy with the PD collaborator over the 10 x 10 P x D grid at v = 1.0 rad/s,
+  10 trials per cell from the same 10 starts, and, for the regimes trained over v in
+  [-1.5, 1.5], the grid at v = -1.5 and 1.5 too (each evaluation one batched program over the
+  group's learners, saved as it ends). On one GPU: scripts/gpu/hrc_suite.sh (the groups as
+  processes side by side).
 seeds: 5
 dofs: [2, 3, 4, 5, 6]
 regimes: [none, one, good, all, bad, robot_robot, more_info_text, more_info]
@@ -25,4 +28,4 @@ ppo:
             max_grad_norm: 0.5}
 eval: {n_p: 10, n_d: 10, trials: 10, v: 1.0, seed: 0, v_extra: [-1.5, 1.5], v_extra_trials: 10,
        curve_starts: 10, curve_seed: 0}
-run: {chunks: 8, plots: true}
+run: {chunks: 16, plots: true}

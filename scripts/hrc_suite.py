@@ -6,11 +6,12 @@ script adds the two stages a run split over several processes needs:
     PYTHONPATH=. python3 scripts/hrc_suite.py --config configs/hrc_suite.yaml --out DIR --pd-alone-only
     PYTHONPATH=. python3 scripts/hrc_suite.py --config configs/hrc_suite.yaml --out DIR --assemble-only
 
-``--pd-alone-only`` computes the PD-alone baseline grid once, before the processes that share
-DIR start (each would otherwise compute it); ``--assemble-only`` trains and evaluates nothing
+``--pd-alone-only`` computes the PD-alone baseline grid only; ``--groups-only`` trains and
+evaluates the config's groups only (a process running some groups beside others, each in its
+own DIR, merged afterwards); ``--assemble-only`` trains and evaluates nothing
 and writes DIR/hrc.json and DIR/plots/*.png from the groups that finished (say, on another
 machine). Without either flag it runs the whole suite, as the CLI does. Rerunning with the same
-DIR resumes: finished stages are skipped. ``scripts/gpu/hrc_suite.sh`` uses ``--pd-alone-only``.
+DIR resumes: finished stages are skipped. ``scripts/gpu/hrc_suite.sh`` uses all three.
 """
 
 from __future__ import annotations
@@ -38,9 +39,16 @@ def main(argv=None) -> int:
         action="store_true",
         help="compute the PD-alone baseline grid only (shared by processes that split the groups)",
     )
+    ap.add_argument(
+        "--groups-only",
+        action="store_true",
+        help="train and evaluate the config's groups only: no PD-alone grid, no hrc.json (a process beside others)",
+    )
     args = ap.parse_args(argv)
-    if args.assemble_only and args.pd_alone_only:
-        print("hrc_suite: error: --assemble-only and --pd-alone-only exclude each other", file=sys.stderr)
+    if sum((args.assemble_only, args.pd_alone_only, args.groups_only)) > 1:
+        print(
+            "hrc_suite: error: --assemble-only, --pd-alone-only and --groups-only exclude each other", file=sys.stderr
+        )
         return 2
     try:
         cfg = load_suite(args.config)
@@ -48,7 +56,12 @@ def main(argv=None) -> int:
         print(f"hrc_suite: error: {err}", file=sys.stderr)
         return 2
     run_suite(
-        cfg, args.out, show_progress=not args.quiet, assemble_only=args.assemble_only, pd_alone_only=args.pd_alone_only
+        cfg,
+        args.out,
+        show_progress=not args.quiet,
+        assemble_only=args.assemble_only,
+        pd_alone_only=args.pd_alone_only,
+        groups_only=args.groups_only,
     )
     return 0
 

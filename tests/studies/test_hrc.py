@@ -242,7 +242,9 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     pd_file = tmp_path / "eval" / "pd_alone.npz"
     assert pd_file.exists() and not (tmp_path / "train").exists() and not (tmp_path / "hrc.json").exists()
     pd_written = pd_file.stat().st_mtime_ns
+    capsys.readouterr()
     summary = run_suite(cfg, tmp_path, show_progress=False)
+    first_out = capsys.readouterr().out
     assert pd_file.stat().st_mtime_ns == pd_written  # reused, not recomputed
     on_disk = json.loads((tmp_path / "hrc.json").read_text())
     assert on_disk["runs"] == json.loads(json.dumps(summary["runs"]))
@@ -326,7 +328,10 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     assert "train_dof2: finished earlier, skipped" in capsys.readouterr().out
     assert again["runs"] == summary["runs"]
     # the stage times are those of the run that did the work, not of the rerun that skipped it
-    assert set(summary["stages_s"]) == {"pd_alone", "train_dof2", "eval_dof2"}
+    assert set(summary["stages_s"]) == {"pd_alone", "train_dof2", "eval_dof2", "eval_dof2_curves", "eval_dof2_v_extra"}
+    assert summary["missing_stages"] == {} and summary["missing_groups"] == []
+    # the evaluation programs compiled while the group trained were the ones used
+    assert "precompile" not in first_out and "did not fit" not in first_out
     assert all(t > 0 for t in summary["stages_s"].values())
     assert again["stages_s"] == summary["stages_s"] and "train_dof2" not in again["this_run_s"]
     # assemble only (e.g. on a CPU after a GPU run): a group without results is listed, not trained
@@ -341,6 +346,18 @@ def test_suite_writes_well_formed_hrc_json_and_resumes(tmp_path, capsys):
     other_eval = parse_suite(dict(TINY, eval=dict(TINY["eval"], trials=3)))
     with pytest.raises(FileNotFoundError, match="eval settings"):
         run_suite(other_eval, tmp_path, show_progress=False, assemble_only=True)
+    # a run cut after the grid stage: the assembly reports the group without the later stages
+    (tmp_path / "eval" / "dof2_v_extra.npz").unlink()
+    cut = run_suite(cfg, tmp_path, show_progress=False, assemble_only=True)
+    assert cut["missing_stages"] == {"dof2": ["v_extra"]}
+    assert [r["variant"] for r in cut["runs"]] == ["none", "one", "bad"] and "v_extra" not in cut["runs"][2]["extra"]
+    assert cut["runs"][2]["extra"]["eval_curve"] == on_disk["runs"][2]["extra"]["eval_curve"]
+    # groups only (a process beside others): no hrc.json written; only the missing stage is redone
+    (tmp_path / "hrc.json").unlink()
+    grid_written = (tmp_path / "eval" / "dof2.npz").stat().st_mtime_ns
+    assert run_suite(cfg, tmp_path, show_progress=False, groups_only=True) is None
+    assert (tmp_path / "eval" / "dof2_v_extra.npz").exists() and not (tmp_path / "hrc.json").exists()
+    assert (tmp_path / "eval" / "dof2.npz").stat().st_mtime_ns == grid_written
     shutil.rmtree(tmp_path / "train" / "dof2")
     assert run_suite(cfg_more, tmp_path, show_progress=False, assemble_only=True)["runs"] == []
 
@@ -359,6 +376,11 @@ def test_eval_files_are_reused_only_for_their_fingerprint(tmp_path, capsys):
     found = load_current(path, fp)
     assert set(found) == {"returns", "curves"}
     np.testing.assert_array_equal(found["returns"], np.arange(3.0))
+    # each stage depends on its own eval keys: the curves' starts change the curves only
+    more_starts = parse_suite(dict(TINY, eval=dict(TINY["eval"], curve_starts=3)))
+    assert eval_fingerprint(more_starts, train) == fp
+    assert eval_fingerprint(more_starts, train, "curves") != eval_fingerprint(cfg, train, "curves")
+    assert eval_fingerprint(cfg, train, "v_extra") != fp
     # another eval setting, or the group retrained with another config: not reused
     assert load_current(path, eval_fingerprint(parse_suite(dict(TINY, eval=dict(TINY["eval"], seed=1))), train)) is None
     (train / "config.yaml").write_text("static: {total_steps: 2000}\n")
