@@ -2,7 +2,7 @@
 # from the paper's text. Every setting and its file:line: docs/results/idrrl_fidelity.md.
 experiment: curran_authors_mc3d_fig3
 description: 'Fig. 3: MountainCar3D, IDRRL with good, bad and random (10,000 states) demonstrations; Q-learning
-  is fig2''s q. 20 runs at the authors'' length (episode_budget = their num_epochs; total_steps caps the env steps).'
+  is fig2''s q. 20 runs at the authors'' length (episode_budget = their num_epochs; total_steps = episodes x the 2,000-step cap, so every run can reach its budget).'
 env:
   name: MountainCar3D
   static: {walls: clip}
@@ -15,7 +15,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 20000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 10
     tiles_per_dim: 10
@@ -53,7 +53,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 20000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 10
     tiles_per_dim: 10
@@ -91,7 +91,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 20000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 10
     tiles_per_dim: 10
@@ -115,4 +115,4 @@ variants:
     reuse_shaping: -0.1
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 sweep: {seeds: 20}
-run: {chunks: 100, final_window: 20}
+run: {chunks: 250, final_window: 20}

@@ -2,7 +2,7 @@
 # (GitHub curranw/Core @5fbd292). Every setting, its source and the authors' value: docs/results/idrrl_fidelity.md.
 experiment: curran_paper_mc3d_fig2
 description: 'Fig. 2: MountainCar3D, Q-learning vs DRRL on the d = 1, 2, 3 PCA hyperplanes of good demonstrations.
-  20 runs at the authors'' length (episode_budget = their num_epochs; total_steps caps the env steps).'
+  20 runs at the authors'' length (episode_budget = their num_epochs; total_steps = episodes x the 2,000-step cap, so every run can reach its budget).'
 env:
   name: MountainCar3D
   static: {walls: clip}
@@ -10,7 +10,7 @@ env:
 variants:
 - name: q
   algo: qlearning
-  static: {table_size: 128000, table_layout: shared, initial_weight_noise: 0.01, terminal_bootstrap: true, total_steps: 20000000,
+  static: {table_size: 128000, table_layout: shared, initial_weight_noise: 0.01, terminal_bootstrap: true, total_steps: 100000000,
     steps_per_update: 200000, n_tilings: 16, tiles_per_dim: 10, n_eval_episodes: 5, eval_max_steps: 2000, max_episodes: 50000,
     episode_budget: 50000}
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
@@ -21,7 +21,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 60000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 16
     tiles_per_dim: 10
@@ -50,7 +50,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 30000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 16
     tiles_per_dim: 10
@@ -71,7 +71,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 20000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 16
     tiles_per_dim: 10
@@ -86,4 +86,4 @@ variants:
     dim: 3
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
 sweep: {seeds: 20}
-run: {chunks: 100, final_window: 20}
+run: {chunks: 250, final_window: 20}

@@ -2,7 +2,7 @@
 # (GitHub curranw/Core @5fbd292). Every setting, its source and the authors' value: docs/results/idrrl_fidelity.md.
 experiment: curran_paper_mc3d_fig4
 description: 'Fig. 4: MountainCar3D, IDRRL with 1,000 and 25,000 random demonstration states; 10,000 is fig3''s
-  idrrl_random. 20 runs at the authors'' length (episode_budget = their num_epochs; total_steps caps the env steps).'
+  idrrl_random. 20 runs at the authors'' length (episode_budget = their num_epochs; total_steps = episodes x the 2,000-step cap, so every run can reach its budget).'
 env:
   name: MountainCar3D
   static: {walls: clip}
@@ -15,7 +15,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 20000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 16
     tiles_per_dim: 10
@@ -43,7 +43,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 20000000
+    total_steps: 100000000
     steps_per_update: 200000
     n_tilings: 16
     tiles_per_dim: 10
@@ -65,4 +65,4 @@ variants:
     max_stage_episodes: 0
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 20}
-run: {chunks: 100, final_window: 20}
+run: {chunks: 250, final_window: 20}

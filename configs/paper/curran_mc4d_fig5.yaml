@@ -2,7 +2,7 @@
 # (GitHub curranw/Core @5fbd292). Every setting, its source and the authors' value: docs/results/idrrl_fidelity.md.
 experiment: curran_paper_mc4d_fig5
 description: 'Fig. 5: MountainCar4D, Q-learning vs IDRRL (good demonstrations, as the authors'' calls). 20 runs
-  at the authors'' length (episode_budget = their num_epochs; total_steps caps the env steps).'
+  at the authors'' length (episode_budget = their num_epochs; total_steps = episodes x the 2,000-step cap, so every run can reach its budget).'
 env:
   name: MountainCar4D
   static: {walls: clip}
@@ -10,7 +10,7 @@ env:
 variants:
 - name: q
   algo: qlearning
-  static: {table_size: 128000, table_layout: shared, initial_weight_noise: 0.01, terminal_bootstrap: true, total_steps: 80000000,
+  static: {table_size: 128000, table_layout: shared, initial_weight_noise: 0.01, terminal_bootstrap: true, total_steps: 400000000,
     steps_per_update: 400000, n_tilings: 16, tiles_per_dim: 10, n_eval_episodes: 5, eval_max_steps: 2000, max_episodes: 200000,
     episode_budget: 200000}
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
@@ -21,7 +21,7 @@ variants:
     table_layout: shared
     initial_weight_noise: 0.01
     terminal_bootstrap: true
-    total_steps: 80000000
+    total_steps: 400000000
     steps_per_update: 400000
     n_tilings: 16
     tiles_per_dim: 10
@@ -50,4 +50,4 @@ variants:
     max_stage_episodes: 0
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 20}
-run: {chunks: 200, final_window: 20}
+run: {chunks: 500, final_window: 20}
