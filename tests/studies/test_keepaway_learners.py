@@ -168,18 +168,46 @@ def test_config_defaults_are_section_7s():
     assert (cfg["evolution"]["population"], cfg["evolution"]["episodes"], cfg["evolution"]["hidden"]) == (100, 5, 8)
 
 
-def test_shared_adds_up_the_updates_of_a_runs_games_from_the_same_parameters():
+def test_shared_sum_adds_up_the_updates_of_a_runs_games_from_the_same_parameters():
     def fn(lp, x):  # an update that depends on the parameters it starts from
         return {"q": lp["q"] + x * (1.0 + lp["q"])}, 10 * x
 
     lp = {"q": jnp.array([1.0, 2.0])}  # 2 runs
     x = jnp.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])  # 3 games per run
-    new, out = jax.jit(lambda lp, x: play.shared(fn, lp, 3, x))(lp, x)
+    new, out = jax.jit(lambda lp, x: play.shared(fn, lp, 3, x, merge="sum"))(lp, x)
     np.testing.assert_allclose(np.asarray(new["q"]), [1.0 + 2.0 * 6.0, 2.0 + 3.0 * 15.0])
     np.testing.assert_allclose(np.asarray(out), 10 * np.asarray(x))
     one, _ = play.shared(fn, {"q": jnp.arange(6.0)}, 1, x)  # one game per run: a plain vmap
     np.testing.assert_allclose(np.asarray(one["q"]), np.arange(6.0) + np.asarray(x) * (1.0 + np.arange(6.0)))
     np.testing.assert_array_equal(np.asarray(play.run_episodes(jnp.array([1, 2, 3, 0, 0, 5]), 3)), [6, 6, 6, 5, 5, 5])
+    with pytest.raises(ValueError, match="merge"):
+        play.shared(fn, lp, 3, x, merge="max")
+
+
+def test_shared_mean_moves_a_row_by_the_mean_change_of_the_games_that_moved_it():
+    def fn(lp, x):  # game x moves row x % 2 by x; x = 0 moves nothing
+        return {"q": lp["q"].at[x % 2].add(jnp.where(x > 0, x, 0).astype(lp["q"].dtype))}, x
+
+    lp = {"q": jnp.zeros((1, 2))}
+    new, _ = play.shared(fn, lp, 4, jnp.array([0, 1, 3, 4]), merge="mean")  # row 1: games 1, 3; row 0: game 4
+    np.testing.assert_allclose(np.asarray(new["q"]), [[4.0, 2.0]])
+
+
+def test_shared_updates_keep_2srl_leaf_boxes_with_infinite_bounds():
+    # 2SRL's boxes hold +-inf (unbounded sides, padded leaves): inf - inf was NaN, which sent
+    # every state to leaf 0 once 2 or more games fed a run (its tables then never learned)
+    ln = learners.srl2("srl2_m5", 0.5, 1.0, 1e-4)
+    lo = np.full((N, A, 2, 13), np.inf, np.float32)
+    hi = np.full((N, A, 2, 13), -np.inf, np.float32)
+    lo[:, :, 0], hi[:, :, 0] = -np.inf, np.inf  # leaf 0: everything; leaf 1: padding
+    lp = {"lo": jnp.asarray(lo)[None], "hi": jnp.asarray(hi)[None], "q": jnp.zeros((1, N, 2, A))}
+    s = jnp.zeros((2, 13))
+    fn = lambda p, s, r: (ln.learn(p, 0, s, 1, r, s, True, True),)
+    for merge, q in (("sum", 3.0), ("mean", 1.5)):  # 0.5 x 2 + 0.5 x 4, and their mean
+        (new,) = jax.jit(lambda lp, s, r: play.shared(fn, lp, 2, s, r, merge=merge))(lp, s, jnp.array([2.0, 4.0]))
+        np.testing.assert_array_equal(np.asarray(new["lo"]), np.asarray(lp["lo"]))
+        np.testing.assert_array_equal(np.asarray(new["hi"]), np.asarray(lp["hi"]))
+        assert float(new["q"][0, 0, 0, 1]) == pytest.approx(q)
 
 
 def _summary(**finals):

@@ -3,6 +3,8 @@ command, date, versions and claims; curves and figures go to raw/keepaway_*."""
 
 import json
 
+import pytest
+
 from jaxrl_hrc.studies.keepaway import report
 
 
@@ -35,3 +37,23 @@ def test_write_gathers_summary_claims_curves_and_figures(tmp_path):
     md = report.numbers_markdown(doc)
     assert "| cmac | 10 | 50.0 | 6.00 | 24.00 ± 1.00 | 10.00 |" in md and "| evolution | 10 | 20.0 |" in md
     assert "does not hold" in md and "raw/keepaway_fig17_summary.png" in md
+
+
+@pytest.mark.slow  # draws Figs. 13-17 with matplotlib: seconds on a busy CPU
+def test_write_merges_the_value_based_and_evolution_folders(tmp_path):
+    curve = {"hours": [1.0, 2.0], "duration": [[6.0, 9.0], [6.5, 10.0]]}
+    for folder, runs, name, partial in (("td", [_run("cmac", 24.0)], "cmac", False), ("evo", [_run("evolution", 13.0)], "evolution", True)):  # fmt: skip
+        d = tmp_path / folder
+        d.mkdir()
+        summary = {"experiment": "keepaway", "device": "H100", "wall_s": 100.0 if partial else 300.0, "runs": runs,
+                   "timing": {name: {"wall_s": 1.0}}, **({"partial": True} if partial else {})}  # fmt: skip
+        (d / "summary.json").write_text(json.dumps(summary))
+        (d / "curves.json").write_text(json.dumps({"curves": {name: curve}}))
+        (d / "run_info.json").write_text(json.dumps({"versions": {"jax": "0.11.2"}, "date": folder}))
+    doc = report.write([tmp_path / "td", tmp_path / "evo"], "cmd", tmp_path / "docs")
+    assert [r["variant"] for r in doc["runs"]] == ["cmac", "evolution"] and doc["date"] == "td"
+    assert doc["partial"] is True and doc["wall_s"] == 300.0 and set(doc["timing"]) == {"cmac", "evolution"}
+    assert {c["id"]: c["holds"] for c in doc["claims"]}["evolution_final"] is True
+    raw = tmp_path / "docs" / "raw"
+    assert set(json.loads((raw / "keepaway_curves.json").read_text())["curves"]) == {"cmac", "evolution"}
+    assert (raw / "keepaway_fig16_evolution.png").exists() and (raw / "keepaway_fig17_summary.png").exists()

@@ -8,6 +8,7 @@
     variants: [random, always_hold, hand_coded, cmac, vqql, srl2_m5, srl2_j48, evolution]
     hours: 50.0                  # simulated play per run of the TD methods and benchmarks
     games_per_run: 1             # games feeding each run's three learners at once (§7: one)
+    merge: sum                   # how those games' updates combine (play.shared)
     td: {alpha: 0.125, gamma: 1.0, anneal: 0.0001}             # §7.1, the value-based methods
     cmac: {n_tilings: 32, tiles_center: 6, tiles_dist: 11, tiles_angle: 18}   # §7.3, Table 5
     explore: {hours: 0.5, capacity: 20000}      # random play for VQQL and 2SRL
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 from jaxrl_hrc.core.schema import ConfigError, Field, validate
 from jaxrl_hrc.studies.keepaway.evolve import SELECTIONS
+from jaxrl_hrc.studies.keepaway.play import MERGES
 
 VARIANTS = ("random", "always_hold", "hand_coded", "cmac", "vqql", "srl2_m5", "srl2_j48", "evolution")
 TD = ("cmac", "vqql", "srl2_m5", "srl2_j48")
@@ -41,8 +43,10 @@ TOP = {
     "games_per_run": Field(
         int, 1, min=1, max=4096, doc="parallel games feeding each run's learners (1: §7's single game)"
     ),
+    "merge": Field(str, "sum", choices=MERGES, doc="how a run's games' updates combine (play.shared; moot at 1 game)"),
     "single_game": Field(list, [], item_type=str, doc="TD variants rerun as <name>_1game with one game per run"),
     "plots": Field(bool, True),
+    "resume": Field(bool, True, doc="keep each phase's state in OUT/checkpoint/ and continue a cut run from it"),
     "td": Field(dict, {}, doc="alpha, gamma, anneal of the value-based methods (§7.1)"),
     "cmac": Field(dict, {}),
     "explore": Field(dict, {}),

@@ -131,37 +131,54 @@ def fitness_of(fit, runs: int, population: int):
     return jnp.transpose(fit.reshape(runs, population, n), (0, 2, 1))
 
 
-def run_generations(env, params, cfg: dict, key, runs: int, hours: float, progress=None) -> dict:
+def run_generations(env, params, cfg: dict, key, runs: int, hours: float, progress=None, state=None, on_gen=None):
     """Evolve until every run has played ``hours`` (or ``max_generations``, or ``max_wall_s``
-    of wall time, compiles included); one curve point per generation."""
+    of wall time, compiles included); one curve point per generation.
+
+    Besides the population's mean duration, ``elite`` is the mean duration of the games
+    0 .. n_elite - 1, where the M best of the generation before play together (``to_games``
+    pairs individual i of every keeper; the elite come first): the selected networks on
+    fresh episodes, free of the selection's optimism. ``state`` (what ``on_gen`` was given
+    after a generation) continues a cut run.
+    """
     ev = cfg["evolution"]
     policy = make_policy(env, params, ev["hidden"])
-    pop_n = ev["population"]
+    pop_n, n_el = ev["population"], ev["n_elite"]
     gen = make_generation(env, params, policy, runs * pop_n, ev["episodes"])
-    step = make_evolve(ev["n_elite"], ev["selection"])
+    step = make_evolve(n_el, ev["selection"])
     hp = {k: jnp.asarray(ev[k], jnp.float32) for k in ("sigma_soft", "sigma_strong", "p_strong")}
-    k_init, key = jax.random.split(key)
-    pop = init_population(k_init, runs, env.n_keepers, pop_n, policy, ev["init_std"])
-    hours_done = np.zeros(runs)
-    points_h, points_d, points_n, t0 = [], [], [], time.perf_counter()
-    for g in range(ev["max_generations"]):
-        if hours_done.min() >= hours or (ev["max_wall_s"] and time.perf_counter() - t0 > ev["max_wall_s"]):
+    if state is None:
+        k_init, key = jax.random.split(key)
+        pop = init_population(k_init, runs, env.n_keepers, pop_n, policy, ev["init_std"])
+        state = {"pop": pop, "key": key, "hours": np.zeros(runs), "points": {"h": [], "d": [], "n": [], "elite": []}}
+    pop, key, hours_done, pts = state["pop"], state["key"], np.array(state["hours"]), state["points"]
+    t0, first = time.perf_counter(), len(pts["h"])
+    for g in range(first, ev["max_generations"]):
+        if hours_done.min() >= hours or (
+            ev["max_wall_s"] and g > first and time.perf_counter() - t0 > ev["max_wall_s"]
+        ):
             break
         key, k_gen, k_evo = jax.random.split(key, 3)
         fit, dsum, n_ep, cycles = gen(k_gen, to_games(pop))
         pop = step(k_evo, pop, fitness_of(fit, runs, pop_n), hp)
         dsum, n_ep, cycles = (np.asarray(x).reshape(runs, pop_n) for x in (dsum, n_ep, cycles))
         hours_done += cycles.sum(1) * float(params.seconds_per_cycle) / 3600.0
-        points_h.append(hours_done.copy())
-        points_d.append(dsum.sum(1) / np.maximum(n_ep.sum(1), 1))
-        points_n.append(n_ep.sum(1))
+        pts["h"].append(hours_done.copy())
+        pts["d"].append(dsum.sum(1) / np.maximum(n_ep.sum(1), 1))
+        pts["n"].append(n_ep.sum(1))
+        pts["elite"].append(dsum[:, :n_el].sum(1) / np.maximum(n_ep[:, :n_el].sum(1), 1))
+        if on_gen:
+            on_gen({"pop": pop, "key": key, "hours": hours_done, "points": pts})
         if progress:
-            progress(f"evolution generation {g + 1}: {hours_done.mean():.2f} h, {points_d[-1].mean():.2f} s")
-    wall = time.perf_counter() - t0
+            progress(
+                f"evolution generation {g + 1}: {hours_done.mean():.2f} h, {pts['d'][-1].mean():.2f} s "
+                f"(elite {pts['elite'][-1].mean():.2f} s)"
+            )
     return {
-        "hours": np.stack(points_h, 1),
-        "duration": np.stack(points_d, 1),
-        "episodes": np.stack(points_n, 1),
-        "generations": len(points_h),
-        "wall_s": wall,
+        "hours": np.stack(pts["h"], 1),
+        "duration": np.stack(pts["d"], 1),
+        "elite": np.stack(pts["elite"], 1),
+        "episodes": np.stack(pts["n"], 1),
+        "generations": len(pts["h"]),
+        "wall_s": time.perf_counter() - t0,
     }

@@ -25,36 +25,55 @@ def cycles_for(hours: float, n_points: int) -> int:
     return max(1, int(round(hours * CYCLES_PER_HOUR / n_points)))
 
 
-def run_curves(env, params, key, variants, n_points: int, cycles: int, max_wall_s: float = 0.0, progress=None):
+def run_curves(
+    env,
+    params,
+    key,
+    variants,
+    n_points: int,
+    cycles: int,
+    max_wall_s: float = 0.0,
+    progress=None,
+    merge="sum",
+    state=None,
+    on_point=None,
+):
     """Train ``variants`` [(learner, lps stacked over its R runs, episodes [R], games per run)]
     in lockstep.
 
     Returns (lps per variant, summed durations [points, G], episodes [points, G], games,
     wall s), G the variants' games one after another (run-major); fewer points than asked if
-    ``max_wall_s`` (compiles included) ran out. A run's episodes played before (a first
-    phase) are put on its first game, so its learner's episode count starts there.
+    ``max_wall_s`` (compiles included) ran out; ``merge``: ``play.shared``'s rule. A run's
+    episodes played before (a first phase) are put on its first game, so its learner's
+    episode count starts there. ``state`` (a dict ``on_point`` was given) continues a cut
+    run; ``on_point(state)`` is called after every point with games, lps, dsum, cnt, key.
     """
     layout = [(int(np.shape(ep)[0]), int(per)) for _, _, ep, per in variants]
-    chunk = play.make_chunk(env, params, [v[0] for v in variants], layout, cycles)
-    k_games, key = jax.random.split(key)
-    eps = []
-    for (runs, per), (_, _, ep, _) in zip(layout, variants):
-        e = np.zeros((runs, per), np.int64)
-        e[:, 0] = np.asarray(ep)
-        eps.append(e.reshape(-1))
-    games = play.new_games(env, params, k_games, sum(r * g for r, g in layout), np.concatenate(eps))
-    lps = tuple(v[1] for v in variants)
-    dsums, cnts, t0 = [], [], time.perf_counter()
-    for p in range(n_points):
+    chunk = play.make_chunk(env, params, [v[0] for v in variants], layout, cycles, merge)
+    if state is None:
+        k_games, key = jax.random.split(key)
+        eps = []
+        for (runs, per), (_, _, ep, _) in zip(layout, variants):
+            e = np.zeros((runs, per), np.int64)
+            e[:, 0] = np.asarray(ep)
+            eps.append(e.reshape(-1))
+        games = play.new_games(env, params, k_games, sum(r * g for r, g in layout), np.concatenate(eps))
+        lps, dsums, cnts = tuple(v[1] for v in variants), [], []
+    else:
+        games, lps, key = state["games"], tuple(state["lps"]), state["key"]
+        dsums, cnts = list(state["dsum"]), list(state["cnt"])
+    t0, first = time.perf_counter(), len(dsums)
+    for p in range(first, n_points):
+        if max_wall_s and p > first and time.perf_counter() - t0 > max_wall_s:
+            break  # after the point that passed the budget (at least one point per call)
         key, k = jax.random.split(key)
         games, lps, dsum, cnt = chunk(k, games, lps)
         dsums.append(np.asarray(dsum))
         cnts.append(np.asarray(cnt))
-        wall = time.perf_counter() - t0
+        if on_point:
+            on_point({"games": games, "lps": lps, "dsum": np.stack(dsums), "cnt": np.stack(cnts), "key": key})
         if progress:
-            progress(f"point {p + 1}/{n_points}: {cnts[-1].sum()} episodes, {wall:.0f} s")
-        if max_wall_s and wall > max_wall_s and p + 1 < n_points:
-            break
+            progress(f"point {p + 1}/{n_points}: {cnts[-1].sum()} episodes, {time.perf_counter() - t0:.0f} s")
     return lps, np.stack(dsums), np.stack(cnts), games, time.perf_counter() - t0
 
 
@@ -112,18 +131,18 @@ def srl2_params(buf, kind: str, n_actions: int, cfg: dict, gamma: float, progres
     opts = dict(
         n_classes=cfg["n_classes"], min_samples_leaf=cfg["min_samples_leaf"], max_leaf_nodes=cfg["max_leaf_nodes"]
     )
-    out = {"lo": [], "hi": [], "q": []}
-    leaves = []
+    fitted = []
     for r in range(runs):
-        per = [
-            trees.isql(learners.tuples_of(buf, r, k), n_actions, kind, cfg["iters"], cfg["alpha"], gamma, **opts)
-            for k in range(n_keepers)
-        ]
-        arrays = [trees.table_arrays(models, cfg["max_leaf_nodes"], f) for models in per]
-        leaves.append([[len(m.values) for m in models] for models in per])
-        for name, i in (("lo", 0), ("hi", 1), ("q", 2)):
-            out[name].append(np.stack([a[i] for a in arrays]))
+        t = [learners.tuples_of(buf, r, k) for k in range(n_keepers)]
+        fitted.append([trees.isql(x, n_actions, kind, cfg["iters"], cfg["alpha"], gamma, **opts) for x in t])
         if progress:
             progress(f"srl2_{kind}: run {r + 1}/{runs} trees fitted")
+    leaves = np.asarray([[[len(m.values) for m in models] for models in per] for per in fitted])
+    width = int(leaves.max())  # tables padded to the largest tree, not to max_leaf_nodes: less to test
+    out = {"lo": [], "hi": [], "q": []}
+    for per in fitted:
+        arrays = [trees.table_arrays(models, width, f) for models in per]
+        for name, i in (("lo", 0), ("hi", 1), ("q", 2)):
+            out[name].append(np.stack([a[i] for a in arrays]))
     lp = {k: jnp.asarray(np.stack(v), jnp.float32) for k, v in out.items()}
-    return lp, np.asarray(leaves)
+    return lp, leaves

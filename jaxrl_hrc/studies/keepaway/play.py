@@ -148,20 +148,44 @@ def _slices(layout):
     return out
 
 
-def shared(fn, lp, per_run: int, *xs):
+MERGES = ("mean", "sum")
+
+
+def shared(fn, lp, per_run: int, *xs, merge: str = "sum"):
     """``vmap`` of ``fn(lp, *x) -> (lp, *outs)`` over runs, each run's ``lp`` serving its
-    ``per_run`` consecutive games of ``xs``: their parameter changes are added up (every
-    game's update computed from the same parameters, as parallel actors feeding one
-    learner). Exact for additive parameters (the Q tables); per_run = 1 is a plain vmap."""
+    ``per_run`` consecutive games of ``xs``, every game's update computed from the same
+    parameters (parallel actors feeding one learner). ``merge`` combines them per entry:
+
+    - ``sum``: the changes added up, as if the games' decisions had come one after another
+      in a single game (exact for small steps); a table row that k games update in the
+      same cycle moves k α of the way (at 8 games per run at most α = 1);
+    - ``mean``: the mean change of the games that changed that entry, at most one step
+      α per row and cycle (a mini-batch step; slower per hour of play on shared rows).
+
+    Entries a game did not change add nothing (so constants such as infinite box bounds
+    stay exact). per_run = 1 is a plain vmap (§7's single game) under either rule."""
+    if merge not in MERGES:
+        raise ValueError(f"merge {merge!r}: allowed {', '.join(MERGES)}")
     if per_run == 1:
         return jax.vmap(fn)(lp, *xs)
     split = lambda x: x.reshape((-1, per_run) + x.shape[1:])
     xs = jax.tree_util.tree_map(split, xs)
     inner = jax.vmap(fn, in_axes=(None,) + (0,) * len(xs))
     lp_g, *outs = jax.vmap(inner)(lp, *xs)
-    lp = jax.tree_util.tree_map(lambda new, old: old + jnp.sum(new - old[:, None], axis=1), lp_g, lp)
-    merge = lambda x: x.reshape((-1,) + x.shape[2:])
-    return (lp, *jax.tree_util.tree_map(merge, outs))
+
+    def combine(new, old):
+        # entries a game left as they were add nothing: 2SRL's leaf boxes have infinite
+        # bounds, and inf - inf = NaN had sent every state to leaf 0 at 2+ games per run
+        moved = new != old[:, None]
+        total = jnp.sum(jnp.where(moved, new - old[:, None], 0), axis=1)
+        if merge == "sum":
+            return old + total
+        n = jnp.sum(moved, axis=1)
+        return old + total / jnp.maximum(n, 1).astype(total.dtype)
+
+    lp = jax.tree_util.tree_map(combine, lp_g, lp)
+    merge_out = lambda x: x.reshape((-1,) + x.shape[2:])
+    return (lp, *jax.tree_util.tree_map(merge_out, outs))
 
 
 def run_episodes(episodes, per_run: int):
@@ -169,9 +193,10 @@ def run_episodes(episodes, per_run: int):
     return jnp.repeat(episodes.reshape(-1, per_run).sum(1), per_run)
 
 
-def lockstep_cycle(env, params, learners, layout, key, games: Game, lps):
+def lockstep_cycle(env, params, learners, layout, key, games: Game, lps, merge: str = "sum"):
     """One cycle of every game. ``layout[v] = (runs, per_run)``: variant v owns the next
-    runs x per_run games of ``games`` and ``lps[v]`` (stacked over its runs).
+    runs x per_run games of ``games`` and ``lps[v]`` (stacked over its runs); ``merge``:
+    how a run's games' updates combine (``shared``).
     Returns (games, lps, ended, duration)."""
     total = sum(r * g for r, g in layout)
     k_act, k_adv = jax.random.split(key)
@@ -183,7 +208,7 @@ def lockstep_cycle(env, params, learners, layout, key, games: Game, lps):
         g = take(games, sl)
         eps = run_episodes(g.episodes, per)
         fn = lambda p, gg, dd, k, e, L=learner: choose(L, p, gg, dd, k, e)
-        lp, a = shared(fn, lp, per, g, take(d, sl), ka[sl], eps)
+        lp, a = shared(fn, lp, per, g, take(d, sl), ka[sl], eps, merge=merge)
         new_lps.append(lp)
         actions.append(a)
     step = jax.vmap(lambda g, dd, a, k: advance(env, params, g, dd, a, k))
@@ -191,7 +216,7 @@ def lockstep_cycle(env, params, learners, layout, key, games: Game, lps):
     out = []
     for learner, lp, sl, (_, per) in zip(learners, new_lps, _slices(layout), layout):
         fn = lambda p, pl, t, r, L=learner: (finish(L, p, pl, t, r),)
-        fin = lambda *args, fn=fn, per=per: shared(fn, *args[:1], per, *args[1:])[0]
+        fin = lambda *args, fn=fn, per=per: shared(fn, *args[:1], per, *args[1:], merge=merge)[0]
         args = (lp, take(played, sl), terminated[sl], end_r[sl])
         # episodes end in few cycles: a real branch (its predicate is outside the vmap) skips
         # the terminal updates in the others
@@ -199,14 +224,14 @@ def lockstep_cycle(env, params, learners, layout, key, games: Game, lps):
     return games, tuple(out), ended, duration
 
 
-def make_chunk(env, params, learners, layout, n_cycles: int):
+def make_chunk(env, params, learners, layout, n_cycles: int, merge: str = "sum"):
     """jit(key, games, lps) -> (games, lps, summed episode durations [G], episodes ended [G])
     over ``n_cycles`` lockstep cycles (one point of a learning curve); G = all games."""
     learners, layout = tuple(learners), tuple((int(r), int(g)) for r, g in layout)
 
     def body(carry, key):
         games, lps, dsum, cnt = carry
-        games, lps, ended, duration = lockstep_cycle(env, params, learners, layout, key, games, lps)
+        games, lps, ended, duration = lockstep_cycle(env, params, learners, layout, key, games, lps, merge)
         return (games, lps, dsum + jnp.where(ended, duration, 0.0), cnt + ended), None
 
     @jax.jit

@@ -55,6 +55,8 @@ def runs_figure(curves: dict, title: str, names: list, path: Path) -> bool:
         for row in d:
             ax.plot(h, row, lw=0.7, alpha=0.5)
         ax.plot(h, np.nanmean(d, 0), "k", lw=2, label=f"mean of {len(d)} runs")
+        if "elite_duration" in curves[name]:  # evolution: the selected networks on fresh episodes
+            ax.plot(h, np.nanmean(np.asarray(curves[name]["elite_duration"], float), 0), "k--", label="elite, mean")
         ax.set_title(LABELS.get(name, title.split(" (")[0]))
         _axes_labels(ax)
         ax.legend(loc="upper left")

@@ -2,7 +2,7 @@
 format plus the command, date, versions and §7's claims) and the numbers part of
 ``keepaway.md``; the curves and figures go to ``docs/results/raw/keepaway_*``.
 
-    python -m jaxrl_hrc.studies.keepaway.report RUN_DIR --command "..." [--docs docs/results] [--name keepaway]
+    python -m jaxrl_hrc.studies.keepaway.report RUN_DIR [RUN_DIR ...] --command "..." [--docs docs/results] [--name keepaway]
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import tempfile
 from pathlib import Path
 
 from jaxrl_hrc.studies.keepaway import claims
@@ -36,12 +37,28 @@ def results_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def write(run_dir, command: str, docs="docs/results", name: str = "keepaway") -> dict:
-    """Gather ``run_dir`` into ``docs``; returns the committed JSON document."""
-    run_dir, docs = Path(run_dir), Path(docs)
-    summary = _load(run_dir, "summary.json")
-    info = _load(run_dir, "run_info.json")
-    cfg = _load(run_dir, "config.json")
+def gather(run_dirs):
+    """(summary, curves, run_info, config) of one run folder or several (e.g. the value-based
+    phase and evolution run as separate processes): their variants, curves and timing merged;
+    run_info and config of the first, ``wall_s`` the longest."""
+    dirs = [Path(d) for d in ([run_dirs] if isinstance(run_dirs, (str, Path)) else run_dirs)]
+    summaries = [_load(d, "summary.json") for d in dirs]
+    summary = {**summaries[0], "runs": [r for s in summaries for r in s.get("runs", [])]}
+    summary["timing"] = {k: v for s in summaries for k, v in s.get("timing", {}).items()}
+    summary["wall_s"] = max(s.get("wall_s", 0.0) for s in summaries)
+    summary.pop("partial", None)
+    if any(s.get("partial") for s in summaries):
+        summary["partial"] = True
+    curves = {k: v for d in dirs for k, v in _load(d, "curves.json").get("curves", {}).items()}
+    return summary, curves, _load(dirs[0], "run_info.json"), _load(dirs[0], "config.json")
+
+
+def write(run_dirs, command: str, docs="docs/results", name: str = "keepaway") -> dict:
+    """Gather ``run_dirs`` (one folder or several) into ``docs``; returns the committed JSON document.
+
+    Figures: copied from a single folder's plots/, drawn again from the merged curves for several."""
+    docs = Path(docs)
+    summary, curves, info, cfg = gather(run_dirs)
     rows = claims.check(summary)
     versions = info.get("versions", {})
     doc = {
@@ -56,10 +73,17 @@ def write(run_dir, command: str, docs="docs/results", name: str = "keepaway") ->
     (docs / f"{name}.json").write_text(json.dumps(doc, indent=1) + "\n")
     raw = docs / "raw"
     raw.mkdir(exist_ok=True)
-    if (run_dir / "curves.json").exists():
-        shutil.copy(run_dir / "curves.json", raw / f"{name}_curves.json")
-    for png in sorted((run_dir / "plots").glob("*.png")):
-        shutil.copy(png, raw / f"{name}_{png.name}")
+    (raw / f"{name}_curves.json").write_text(json.dumps({"curves": curves, "timing": summary["timing"]}) + "\n")
+    dirs = [run_dirs] if isinstance(run_dirs, (str, Path)) else list(run_dirs)
+    if len(dirs) > 1 and curves:
+        from jaxrl_hrc.studies.keepaway import plots
+
+        with tempfile.TemporaryDirectory() as tmp:
+            for png in plots.write_figures(curves, tmp):
+                shutil.copy(png, raw / f"{name}_{png.name}")
+    else:
+        for png in sorted((Path(dirs[0]) / "plots").glob("*.png")):
+            shutil.copy(png, raw / f"{name}_{png.name}")
     return doc
 
 
@@ -74,7 +98,7 @@ def numbers_markdown(doc: dict, name: str = "keepaway") -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("run_dir")
+    ap.add_argument("run_dir", nargs="+", help="one study folder, or several to merge")
     ap.add_argument("--command", required=True, help="the command that produced run_dir")
     ap.add_argument("--docs", default="docs/results")
     ap.add_argument("--name", default="keepaway")
