@@ -338,3 +338,20 @@ def test_staged_kernel_lowers_to_triton():
         disabled_checks=[jax.export.DisabledSafetyCheck.custom_call("__gpu$xla.gpu.triton")],
     )(c, HP, p)
     assert exp.mlir_module().count("xla.gpu.triton") == 1
+
+
+@pytest.mark.slow
+def test_reset_branch_changes_nothing(monkeypatch):
+    """The reset's reads in a branch taken only when a seed ended (``Program.reset_branch``, the
+    default) give the same run as reading them masked at every step: 2,000 steps of the plain-JAX
+    reference with resets, stage switches and majority shaping."""
+    import dataclasses
+
+    kw = dict(dims=[1, 3], reuse_shaping=-0.1)
+    on = _run("MountainCar3D", "reference", **kw)
+    orig = ft.staged_program
+    monkeypatch.setattr(ft, "staged_program", lambda *a, **k: dataclasses.replace(orig(*a, **k), reset_branch=False))
+    off = _run("MountainCar3D", "reference", **kw)
+    assert orig is not ft.staged_program
+    _assert_equal_runs(off, on)
+    assert (np.asarray(on[1]["n_episodes"]) >= 2000 // 60).all()

@@ -65,6 +65,7 @@ class Program:
     n_seeds: int = 1
     block: int = 1
     num_warps: int = 1
+    reset_branch: bool = True  # the reset's reads in a branch taken only when a seed of the block ended
 
     @property
     def n_actions(self) -> int:
@@ -298,6 +299,26 @@ def _reset(prog: Program, seed, b: Lanes, state, done, counter, rule, shift, mem
     return state, q, tiles, majority
 
 
+def _reset_when_done(prog: Program, seed, b: Lanes, state, done, counter, rule, shift, mem: Memory, p):
+    """``_reset``, in a branch (``lax.cond``: Triton's scf.if) taken only when a seed of the block
+    ended (``prog.reset_branch``): a swimmer episode ends once in 1,000 steps, so most steps skip
+    the start state's tile indices (every stage's) and reads. The other branch returns what
+    ``block_step`` then discards (only the done seeds take the reset's q, tiles and majority)."""
+    if not prog.reset_branch:
+        return _reset(prog, seed, b, state, done, counter, rule, shift, mem, p)
+
+    def skip():
+        maj = jnp.zeros_like(b.rule[N_RULE]) if prog.shaping else None
+        return tuple(state), jnp.zeros_like(b.q), b.tiles, maj
+
+    def reset():
+        out = _reset(prog, seed, b, state, done, counter, rule, shift, mem, p)
+        return (tuple(out[0]),) + tuple(out[1:])
+
+    any_done = jnp.max(done.astype(jnp.int32)) > 0  # (a max: reductions Triton lowers)
+    return jax.lax.cond(any_done, reset, skip)
+
+
 def _staged(prog: Program, mem: Memory, seed, b: Lanes, is_a, valid_a, inc, done, values, majority):
     """The transfer rule on the greedy action at s before and after the update
     (``idrrl.reuse_step``'s q_after), the log columns and the switch records."""
@@ -354,7 +375,7 @@ def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> La
     if prog.staged:
         rule = _staged(prog, mem, seed, b, is_a, valid_a, inc, done, values, majority)
     _record(prog, mem, seed, b.n_episodes, done, values)
-    state, q_r, tiles_r, majority_r = _reset(prog, seed, b, state, done, counter, rule, shift, mem, p)
+    state, q_r, tiles_r, majority_r = _reset_when_done(prog, seed, b, state, done, counter, rule, shift, mem, p)
     if prog.shaping:
         rule = rule[:N_RULE] + (jnp.where(done, majority_r, majority),)
     new = Lanes(
