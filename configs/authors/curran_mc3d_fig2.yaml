@@ -90,4 +90,4 @@ variants:
     dim: 3
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1}
 sweep: {seeds: 20}
-run: {chunks: 250, final_window: 20}
+run: {chunks: 100, final_window: 20}

@@ -56,4 +56,4 @@ variants:
     reuse_shaping: -0.1
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 0.0}
 sweep: {seeds: 20}
-run: {chunks: 500, final_window: 20}
+run: {chunks: 200, final_window: 20}

@@ -65,4 +65,4 @@ variants:
     max_stage_episodes: 0
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 20}
-run: {chunks: 250, final_window: 20}
+run: {chunks: 100, final_window: 20}

@@ -50,4 +50,4 @@ variants:
     max_stage_episodes: 0
   hparams: {alpha: 0.1, gamma: 0.99, epsilon: 0.1, reuse_shift: 100.0}
 sweep: {seeds: 20}
-run: {chunks: 500, final_window: 20}
+run: {chunks: 200, final_window: 20}

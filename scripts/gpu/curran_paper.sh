@@ -28,12 +28,15 @@
 #              Fig. 4's 10,000 random states are Fig. 3's idrrl_random)
 #   SKIP       SET_FIG_V runs not started (default: the authors' swimmer IDRRL, whose demonstrations
 #              are the states of a whole Q-learning baseline run: 75M / 150M XLA steps before its
-#              learning starts, more than a call)
+#              learning starts, more than a call; and the paper set's Swimmer6 IDRRL: its 12 stage
+#              tables of 20 seeds hold 5.8e9 weights, past the fused kernel's int32 flat offsets,
+#              and on a shared card under MPS its illegal-address fault ends every other run too)
 #   BACKEND    static.backend of every run (default fused: a config the kernel does not cover fails
 #              at once with the reason instead of running slowly; auto / xla). A run that fails
 #              otherwise while FALLBACK_S (default 90) seconds are left runs again with xla (its
 #              failed folder kept as V.failed_fused)
-#   CKPT_EVERY 1: a checkpoint after every chunk (default 0: only when stopped by the signal)
+#   CKPT_EVERY 1 (default): a checkpoint after every chunk, so a run that dies (a fault of another
+#              MPS client ends them all) keeps what it did up to its last chunk; 0: only at the signal
 #   CPU_RUNS   FIG or FIG_VARIANT names run on host cores instead (default none)
 #   CFG_DIR    default configs; configs/quick for a dry run
 #   JAXRL_HRC_CACHE  the demonstrations (default $OUT/demo_cache, packed with the results);
@@ -54,11 +57,11 @@ SETS=${SETS:-paper authors}
 SPECS=${SPECS:-mc3d_fig2:q,drrl_d1,drrl_d2,drrl_d3 mc3d_fig3:idrrl_good,idrrl_bad,idrrl_random \
 mc3d_fig4:idrrl_random_1k,idrrl_random_25k mc4d_fig5:q,idrrl_good swimmer3_fig6:q,idrrl swimmer6_fig7:q,idrrl}
 CPU_RUNS=${CPU_RUNS:-}
-SKIP=${SKIP:-authors_swimmer3_fig6_idrrl authors_swimmer6_fig7_idrrl}
+SKIP=${SKIP:-authors_swimmer3_fig6_idrrl authors_swimmer6_fig7_idrrl paper_swimmer6_fig7_idrrl}
 EARLY=${EARLY:-paper_swimmer6_fig7_idrrl:60}
 BACKEND=${BACKEND:-fused}
 PACK_S=${PACK_S:-30}
-CKPT=false; [ "${CKPT_EVERY:-0}" = 1 ] && CKPT=true
+CKPT=true; [ "${CKPT_EVERY:-1}" = 0 ] && CKPT=false
 RUN="python3 -m jaxrl_hrc.engine.cli run"
 if [ -n "${DEMOS_FROM:-}" ] && [ -d "$DEMOS_FROM/demos" ]; then
   mkdir -p "$JAXRL_HRC_CACHE/demos" && cp -rn "$DEMOS_FROM/demos/." "$JAXRL_HRC_CACHE/demos/"
