@@ -133,7 +133,9 @@ start() {  # start SET FIG V PLAT CORES; a run that fails (not finished, not sto
 # that share the spec (scripts/collect_demos.py on the host's cores builds the trainers, which
 # fills the cache; a hit costs nothing); every other run starts at once (Q-learning; random
 # states; the paper set's swimmer demonstrators, which train as fused Trainers inside the run).
-CHAINS=${CHAINS:-mc3d_fig2:drrl_d1,drrl_d2,drrl_d3+mc3d_fig3:idrrl_good mc3d_fig3:idrrl_bad mc4d_fig5:idrrl_good}
+# (MC4D's good set, 4 demonstrators x 4M steps, took > 200 s on the host's cores: its run collects
+# it itself, on the card's XLA program)
+CHAINS=${CHAINS:-mc3d_fig2:drrl_d1,drrl_d2,drrl_d3+mc3d_fig3:idrrl_good mc3d_fig3:idrrl_bad}
 chained=" "
 for chain in $CHAINS; do for part in $(echo $chain | tr + " "); do
   for v in $(echo "${part#*:}" | tr , " "); do chained="$chained${part%%:*}_$v "; done; done; done
