@@ -40,6 +40,8 @@ def _check_note(c: dict | None) -> str:
 
 def _notes(r: dict, peer: dict | None, first: tuple, check: str) -> str:
     compile_note = f", compile {r['compile_s']} s (xla {peer['compile_s']} s)" if peer and "compile_s" in r else ""
+    if compile_note and "lower_s" in r:  # learner_step.py compiles every program on host threads at once
+        compile_note += " (wall time of a compile beside the run's other compiles on the host's threads)"
     ret = (
         f"; mean training return of the episodes of the timed run: fused {r['mean_episode_return']:.4g}, "
         f"xla {peer['mean_episode_return']:.4g} (different random streams; one run of each)"
