@@ -1,21 +1,27 @@
-"""Registers, spills, shared memory and occupancy of the fused kernels, from an XLA dump's PTX.
+"""Registers, spills, shared memory and occupancy of the fused kernels as XLA compiled them.
 
-    XLA_FLAGS="--xla_dump_to=DUMP --xla_dump_hlo_module_re=.*fused.*" python3 scripts/bench/learner_step.py ...
-    PYTHONPATH=. python3 scripts/bench/fused_profile.py DUMP --out profile.json [--arch sm_90]
+    PYTHONPATH=. python3 scripts/bench/fused_profile.py --pairs swimmer3:q,swimmer6:q \
+        --out profile.json [--ptx-dir DIR] [--time-branch]
 
-``learner_step.py`` names each jitted update ``<case>_<algo>_<backend>``, so its module's PTX in
-the dump is ``*jit_<case>_<algo>_fused*.ptx``; the Pallas kernel is the PTX ``.entry`` whose
-name does not come from XLA's own fusions (it holds the ``atom.global`` of the TD update).
-``ptxas -v`` (the CUDA toolkit's, found on PATH, in the nvidia pip wheels, or anywhere under /)
-gives registers per thread, spill stores/loads, stack and shared memory; occupancy is then
-the warps an SM can hold (H100: 65,536 registers allocated per warp in units of 256, at most
-64 warps and 32 blocks per SM, 228 KB of shared memory) over 64. Static PTX instruction counts
-(global loads, atomics, barriers) of the kernel show how many table reads a step issues.
+For each case and algorithm of ``--pairs`` (``learner_step.CASES``: the figure configs' variants, 20
+seeds, evaluations off)
+builds the fused Trainer, compiles its vmapped update (nothing runs) and serializes the compiled
+executable (``jax.experimental.serialize_executable``), which holds the module's PTX and cubin.
+From the PTX: each ``.entry`` (the Pallas kernel is the one with the TD update's atomic adds) and
+its static instruction counts (global loads, atomics, shared-memory loads and stores, barriers);
+``ptxas -v`` on it (the CUDA toolkit's, found on PATH, in the nvidia pip wheels, or anywhere under
+/) gives registers per thread, spill stores/loads, stack and shared memory; ``cuobjdump
+--dump-resource-usage`` on the cubin gives the same for the binary XLA loads. Occupancy is the warps
+an SM can hold (H100: 65,536 registers allocated per warp in units of 256, at most 64 warps and 32
+blocks per SM, 228 KB of shared memory) over 64. ``--time-branch``: µs per step of the same update
+with the reset's reads in a branch (``fused.program.Program.reset_branch``, the default) and read
+masked at every step (``JAXRL_HRC_FUSED_RESET_BRANCH=0``), median of 3 calls of ``--steps``.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import glob
 import json
 import os
@@ -23,6 +29,7 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 
 SM = {"regs": 65536, "warps": 64, "blocks": 32, "smem": 228 * 1024, "reg_unit": 256}
 
@@ -100,42 +107,168 @@ def occupancy(registers: int, threads: int, smem: int) -> dict:
     return {"warps_per_block": warps, "blocks_per_sm": blocks, "occupancy": blocks * warps / SM["warps"]}
 
 
-def profile(dump: str, arch: str) -> tuple[list[dict], str | None]:
-    ptxas = find_ptxas()
-    rows = []
-    for path in sorted(glob.glob(os.path.join(dump, "**", "*.ptx"), recursive=True)):
-        m = re.search(r"jit_(\w+?)_fused", os.path.basename(path))
-        if not m:
+def _text(b: int) -> bool:
+    return 32 <= b < 127 or b in (9, 10, 13)
+
+
+def extract_ptx(blob: bytes) -> list[str]:
+    """The PTX modules inside a serialized executable: the text run around each ``.version``
+    (a protobuf length prefix may leave a stray character before the header's first ``//``)."""
+    out, seen = [], -1
+    for m in re.finditer(rb"\.version \d+\.\d+", blob):
+        if m.start() < seen:
             continue
-        text = open(path).read()
+        start, end = m.start(), m.end()
+        while start > 0 and _text(blob[start - 1]):
+            start -= 1
+        while end < len(blob) and _text(blob[end]):
+            end += 1
+        text = blob[start:end].decode("ascii")
+        head = text.find("//", 0, 8)
+        out.append(text[head:] if head > 0 else text)
+        seen = end
+    return out
+
+
+def extract_cubins(blob: bytes) -> list[bytes]:
+    """The cubins (ELF images for EM_CUDA) inside a serialized executable, cut at their
+    section-header table's end."""
+    out = []
+    for m in re.finditer(rb"\x7fELF\x02\x01", blob):
+        h = blob[m.start() : m.start() + 64]
+        if len(h) < 64:
+            continue
+        shoff = int.from_bytes(h[0x28:0x30], "little")
+        shentsize, shnum = int.from_bytes(h[0x3A:0x3C], "little"), int.from_bytes(h[0x3C:0x3E], "little")
+        size = shoff + shentsize * shnum
+        if int.from_bytes(h[0x12:0x14], "little") != 190:  # e_machine EM_CUDA: a cubin, not host code
+            continue
+        if 64 < size <= len(blob) - m.start():
+            out.append(blob[m.start() : m.start() + size])
+    return out
+
+
+def resource_usage(tool: str, path: str) -> dict[str, dict]:
+    """``{function: {REG, STACK, SHARED, LOCAL}}`` from ``cuobjdump --dump-resource-usage``."""
+    out = subprocess.run([tool, "--dump-resource-usage", path], capture_output=True, text=True)
+    info, fn = {}, None
+    for line in out.stdout.splitlines():
+        m = re.search(r"Function (\S+):", line)
+        if m:
+            fn = m.group(1)
+        r = re.search(r"REG:(\d+) STACK:(\d+) SHARED:(\d+) LOCAL:(\d+)", line)
+        if r and fn:
+            info[fn] = dict(zip(("REG", "STACK", "SHARED", "LOCAL"), map(int, r.groups())))
+    return info
+
+
+def kernel_rows(ptx_texts, cubins, ptxas, cuobjdump, arch: str, stem: str, ptx_dir: str) -> list[dict]:
+    """One row per kernel entry (an entry with global atomics) of the module's PTX."""
+    rows, usage = [], {}
+    os.makedirs(ptx_dir, exist_ok=True)
+    for i, cubin in enumerate(cubins):
+        path = os.path.join(ptx_dir, f"{stem}_{i}.cubin")
+        with open(path, "wb") as f:
+            f.write(cubin)
+        if cuobjdump:
+            usage.update(resource_usage(cuobjdump, path))
+    for i, text in enumerate(ptx_texts):
+        path = os.path.join(ptx_dir, f"{stem}_{i}.ptx")
+        with open(path, "w") as f:
+            f.write(text)
         info = ptxas_info(ptxas, path, arch) if ptxas else {}
         for name, body in entries(text).items():
             c = counts(body)
             if not c["atom_global"]:  # XLA's own fusions; the kernel does the TD update's atomic adds
                 continue
-            row = {"module": m.group(1), "ptx": os.path.basename(path), "entry": name, **c, **info.get(name, {})}
+            row = {"module": stem, "ptx": os.path.basename(path), "entry": name, **c, **info.get(name, {})}
+            row["cubin_resource_usage"] = usage.get(name)
             if "registers" in row and c["threads_per_block"]:
                 row.update(occupancy(row["registers"], c["threads_per_block"], row.get("smem", 0)))
             rows.append(row)
-    return rows, ptxas
+    return rows
+
+
+def _compile(case: str, algo: str, steps: int, seeds: int):
+    from scripts.bench import learner_step as ls
+
+    v = ls._variant(case, algo)
+    row, job = ls.prepare(v, "fused", seeds, steps, 3, f"{case}_{algo}_fused")
+    if job is None:
+        return row, None
+    return row, ls.compile_job(job)
+
+
+def profile_case(case, algo, a, ptxas, cuobjdump) -> dict:
+    """The compiled kernel's resources (and with ``--time-branch`` its step with and without the branch)."""
+    from jax.experimental import serialize_executable
+
+    from scripts.bench import learner_step as ls
+
+    row, job = _compile(case, algo, a.steps, a.seeds)
+    out = {"case": case, "algo": algo, "compile_s": job and round(job["compile_s"], 2)}
+    if job is None:
+        return dict(out, unavailable=row.get("unavailable"))
+    blob = serialize_executable.serialize(job["update"])[0]
+    ptx, cubins = extract_ptx(blob), extract_cubins(blob)
+    out.update(serialized_bytes=len(blob), n_ptx=len(ptx), n_cubin=len(cubins))
+    out["kernels"] = kernel_rows(ptx, cubins, ptxas, cuobjdump, a.arch, f"{case}_{algo}", a.ptx_dir)
+    if a.time_branch:
+        stages = ("first", "last") if algo == "idrrl" else ("first",)
+        timed = {}
+        for flag in ("1", "0"):
+            os.environ["JAXRL_HRC_FUSED_RESET_BRANCH"] = flag
+            r, j = (row, job) if flag == "1" else _compile(case, algo, a.steps, a.seeds)
+            timed["branch" if flag == "1" else "masked"] = [
+                {k: x[k] for k in ("stage", "us_per_step", "us_per_step_each", "compile_s") if k in x}
+                for x in ls.measure(r, j, 3, stages)
+            ]
+        os.environ.pop("JAXRL_HRC_FUSED_RESET_BRANCH")
+        out["reset_branch_timing"] = timed
+    return out
 
 
 def main() -> None:
+    import jax
+
+    from jaxrl_hrc.engine.store.run_info import versions
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("dump")
-    ap.add_argument("--out", required=True)
+    ap.add_argument("--pairs", default="swimmer3:q,swimmer3:idrrl,swimmer6:q,swimmer6:idrrl", help="case:algo,...")
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--steps", type=int, default=10000)
     ap.add_argument("--arch", default="sm_90")
+    ap.add_argument("--ptx-dir", default="ptx")
+    ap.add_argument("--time-branch", action="store_true")
+    ap.add_argument("--out", required=True)
     a = ap.parse_args()
-    rows, ptxas = profile(a.dump, a.arch)
-    files = glob.glob(os.path.join(a.dump, "**", "*"), recursive=True)
-    ptx = [os.path.basename(f) for f in files if f.endswith(".ptx") and "_fused" in f]
-    doc = {"ptxas": ptxas, "arch": a.arch, "dump_files": len(files), "fused_ptx_files": ptx, "kernels": rows}
+    ptxas = find_ptxas()
+    cuobjdump = shutil.which("cuobjdump") or (ptxas and os.path.join(os.path.dirname(ptxas), "cuobjdump"))
+    cuobjdump = cuobjdump if cuobjdump and os.path.exists(cuobjdump) else None
+    doc = {
+        "command": f"scripts/bench/fused_profile.py --pairs {a.pairs} --seeds {a.seeds} "
+        f"--steps {a.steps}" + (" --time-branch" if a.time_branch else ""),
+        "device": jax.devices()[0].device_kind,
+        "date": datetime.date.today().isoformat(),
+        "versions": versions(),
+        "ptxas": ptxas,
+        "cuobjdump": cuobjdump,
+        "arch": a.arch,
+        "rows": [],
+    }
     if ptxas:
         doc["ptxas_version"] = subprocess.run([ptxas, "--version"], capture_output=True, text=True).stdout.strip()
-    with open(a.out, "w") as f:
-        json.dump(doc, f, indent=1)
-    for r in rows:
-        print(json.dumps(r))
+    for case, algo in (x.split(":") for x in a.pairs.split(",")):
+        t0 = time.time()
+        try:
+            row = profile_case(case, algo, a, ptxas, cuobjdump)
+        except Exception as err:  # one failing case keeps the others
+            row = {"case": case, "algo": algo, "error": f"{type(err).__name__}: {str(err)[:3000]}"}
+        row["wall_s"] = round(time.time() - t0, 1)
+        doc["rows"].append(row)
+        with open(a.out, "w") as f:
+            json.dump(doc, f, indent=1)
+        print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":

@@ -20,7 +20,8 @@ stage only ends with an episode).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import jax
@@ -65,7 +66,9 @@ class Program:
     n_seeds: int = 1
     block: int = 1
     num_warps: int = 1
-    reset_branch: bool = True  # the reset's reads in a branch taken only when a seed of the block ended
+    # the reset's reads in a branch taken only when a seed of the block ended (``_reset_when_done``);
+    # JAXRL_HRC_FUSED_RESET_BRANCH=0 reads them masked at every step instead (the same results)
+    reset_branch: bool = field(default_factory=lambda: os.environ.get("JAXRL_HRC_FUSED_RESET_BRANCH", "1") != "0")
 
     @property
     def n_actions(self) -> int:
