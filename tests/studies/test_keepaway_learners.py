@@ -126,6 +126,10 @@ def test_evolution_keeps_the_elite_and_never_picks_a_zero_fitness_parent():
     hp = {"sigma_soft": 0.0, "sigma_strong": 0.0, "p_strong": 0.0}
     new = np.asarray(jax.jit(evolve.proportional, static_argnums=3)(jax.random.PRNGKey(0), pop, fit, 1, hp))
     assert new[0, 0] == 2.0 and set(new[1:, 0].tolist()) <= {2.0, 3.0}
+    fit = jnp.array([4.0, 1.0, 5.0, 3.0, 2.0, 4.5])  # the 2 best: individuals 2 and 5
+    step = evolve.make_evolve(2, "elite")  # parents from the n_elite best only
+    new = np.asarray(step(jax.random.PRNGKey(1), pop[None, None], fit[None, None], hp))[0, 0]
+    assert new[:2, 0].tolist() == [2.0, 5.0] and set(new[2:, 0].tolist()) == {2.0, 5.0}
     games = evolve.to_games(jnp.arange(2 * 3 * 4 * 5.0).reshape(2, 3, 4, 5))  # [R, N, I, P]
     assert games.shape == (8, 3, 5) and float(games[5, 2, 0]) == float(((1 * 3 + 2) * 4 + 1) * 5)
     fit_g = jnp.arange(8 * 3.0).reshape(8, 3)

@@ -88,7 +88,9 @@ SECTIONS = {
         "episodes": Field(int, 5, min=1, doc="episodes per individual and generation (§7.5: 5)"),
         "hidden": Field(int, 8, min=1, doc="hidden units (§7.5: 8)"),
         "n_elite": Field(int, 10, min=1, doc="best individuals kept unchanged"),
-        "selection": Field(str, "proportional", choices=SELECTIONS),
+        "selection": Field(
+            str, "elite", choices=SELECTIONS, doc="parents: elite (the M best, Table 3), proportional, chain"
+        ),
         "init_std": Field(float, 1.0, min=0.0),
         "sigma_soft": Field(float, 0.05, min=0.0),
         "sigma_strong": Field(float, 0.5, min=0.0),

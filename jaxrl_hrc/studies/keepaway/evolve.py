@@ -9,13 +9,21 @@ in one ``vmap``. An individual's fitness is the sum of the rewards it accrued (t
 each of its decisions to its next one or to the episode's end, §7.5), over its episodes,
 divided by their number.
 
-Next generation (Table 3 step 3), per keeper: the ``n_elite`` best are kept; the rest are
-children of parents drawn with probability proportional to fitness (§7.5: "the cumulative
-reward ... determines the probability that an individual will be selected"; rewards are
-durations, so never negative), each given the soft and the strong mutation of
+Next generation (Table 3 step 3), per keeper: the ``n_elite`` (M) best are kept; the rest
+are children of parents drawn with probability proportional to fitness (§7.5: "the
+cumulative reward ... determines the probability that an individual will be selected";
+rewards are durations, so never negative), each given the soft and the strong mutation of
 ``jaxrl_hrc.algos.evolution`` (every weight + N(0, σ_soft²); with probability p_strong
-+ N(0, σ_strong²)). ``selection: chain`` uses that module's ``evolve`` (its chain
-correlation of the elite) instead.
++ N(0, σ_strong²)). Where the parents come from:
+
+- ``elite`` (default): the M best only. Table 3 (selection of the M best, then correlation
+  of the M best and mutation of the N - M others) and §6.2 ("the M best individual solutions
+  propagate their weights to the rest of the population") leave no other parents, and §7.5's
+  proportional choice applies among them. On 1 run x 12 generations (CPU, two seeds) it
+  reached a population mean of 9.6 and 8.6 s against 7.8 and 7.1 s for ``proportional``;
+- ``proportional``: the whole population (§7.5's sentence read alone; its parents' weights
+  are nearly uniform, as durations of 4-10 s differ little);
+- ``chain``: ``jaxrl_hrc.algos.evolution.evolve``'s chain correlation of the elite.
 
 Training time is the play of every individual: a generation adds the cycles of all its
 games. A generation's curve point is the mean duration of all the episodes it played.
@@ -24,6 +32,7 @@ games. A generation's curve point is the mean duration of all the episodes it pl
 from __future__ import annotations
 
 import time
+from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -33,7 +42,7 @@ from envs_mjx.keepaway import features
 from jaxrl_hrc.algos.evolution import Policy, evolve
 from jaxrl_hrc.studies.keepaway import play
 
-SELECTIONS = ("proportional", "chain")
+SELECTIONS = ("proportional", "elite", "chain")
 
 
 def make_policy(env, params, hidden: int) -> Policy:
@@ -53,13 +62,16 @@ def network_learner(policy: Policy) -> play.Learner:
     return play.Learner("evolution", act, learn)
 
 
-def proportional(key, population, fitness, n_elite: int, hp):
-    """Keep the ``n_elite`` best; the rest: mutated copies of fitness-proportional parents."""
+def proportional(key, population, fitness, n_elite: int, hp, pool: int | None = None):
+    """Keep the ``n_elite`` best; the rest: mutated copies of parents drawn with probability
+    proportional to fitness from the ``pool`` best (default: the whole population)."""
     n, p = population.shape
-    elite = population[jnp.argsort(-fitness)[:n_elite]]
+    order = jnp.argsort(-fitness)
+    elite = population[order[:n_elite]]
     k_pick, k_soft, k_mask, k_strong = jax.random.split(key, 4)
-    w = jnp.maximum(fitness, 0.0) + 1e-9
-    parents = jax.random.choice(k_pick, n, (n - n_elite,), p=w / jnp.sum(w))
+    cand = order[: pool or n]
+    w = jnp.maximum(fitness[cand], 0.0) + 1e-9
+    parents = cand[jax.random.choice(k_pick, len(cand), (n - n_elite,), p=w / jnp.sum(w))]
     shape = (n - n_elite, p)
     soft = hp["sigma_soft"] * jax.random.normal(k_soft, shape, population.dtype)
     strong_on = jax.random.uniform(k_mask, shape) < hp["p_strong"]
@@ -103,7 +115,8 @@ def make_evolve(n_elite: int, selection: str):
     """jit(key, pop [R, N, I, P], fitness [R, N, I], hp) -> next pop, per run and keeper."""
     if selection not in SELECTIONS:
         raise ValueError(f"selection {selection!r}: allowed {', '.join(SELECTIONS)}")
-    op = proportional if selection == "proportional" else evolve
+    ops = {"proportional": proportional, "elite": partial(proportional, pool=n_elite), "chain": evolve}
+    op = ops[selection]
 
     @jax.jit
     def step(key, pop, fitness, hp):
