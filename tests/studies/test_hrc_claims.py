@@ -253,6 +253,9 @@ def test_missing_groups_are_reported_not_run_and_the_page_renders():
     assert "| one | 2 | 3 | 205.0 ± 0.6 |" in page and "100 %" in page
     assert "![heatmaps one](hrc_plots/heatmaps_one.png)" in page
     assert page.count("**not run**") == len(claims.CHECKS)
+    assert "stages not finished" not in page
+    cut = dict(summary(runs), missing_stages={"dof2": ["v_extra"]})
+    assert "Evaluation stages not finished (left out): dof2: v_extra." in render(cut, "HRC", ["intro"])
 
 
 def test_report_script_copies_summary_and_plots(tmp_path):

@@ -89,6 +89,9 @@ def render(summary, title: str, intro: list[str], plots_rel: str | None = None) 
     ]
     if summary.get("missing_groups"):
         lines += [f"Groups not finished (left out): {', '.join(summary['missing_groups'])}.", ""]
+    if summary.get("missing_stages"):
+        cut = "; ".join(f"{g}: {', '.join(s)}" for g, s in summary["missing_stages"].items())
+        lines += [f"Evaluation stages not finished (left out): {cut}.", ""]
     lines += [
         "## Regime × DOF",
         "",
