@@ -264,29 +264,13 @@ def _emit(a, doc: dict, section: str, case: str, rows: list, t0: float) -> None:
     write(a, doc)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--cases", default=",".join(CASES))
-    ap.add_argument("--algos", default="q,idrrl,drrl")
-    ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--steps", type=int, default=10000)
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--backends", default="fused,xla")
-    ap.add_argument("--scaling", default="", help="comma-separated seed counts for MC3D Q agent-steps/s")
-    ap.add_argument("--scaling-steps", type=int, default=2000)
-    ap.add_argument("--check", action="store_true", help="also compare the kernel with its reference per case")
-    ap.add_argument("--check-cases", default="", help="the cases --check runs (default: --cases)")
-    ap.add_argument("--ablate", action="store_true", help="Swimmer6 Q fused with 1 Euler substep or 8 tilings")
-    ap.add_argument("--workers", type=int, default=0, help="compile threads (0: half the host's cores)")
-    a = ap.parse_args()
-    doc, t_start = {"results": [], "scaling": [], "fused_check": []}, time.time()
-    workers = a.workers or max(1, (os.cpu_count() or 2) // 2)
-    plan = _plan(a)
-    # slowest compiles first (the swimmers', Swimmer6 first), so that they overlap the rest's timing
+def run_plan(a, doc: dict, plan: list, workers: int, t_start: float) -> None:
+    """Prepares the plan's programs in one thread (the swimmers' first: their compiles are the
+    longest, so they overlap the other rows' timing), compiles them on ``workers`` threads and
+    times them in the plan's order, each row written as it finishes."""
     order = sorted(range(len(plan)), key=lambda i: -{"swimmer6": 2, "swimmer3": 1}.get(plan[i][1], 0))
     sys.setswitchinterval(1e-4)  # the preparing thread then delays a timed call's dispatch by <= 0.1 ms
-    futures, compiles = {}, []
+    compiles = []
 
     def prep(i):  # in the one preparing thread, in ``order``; its compile goes to the pool
         section, case, args, over, _ = plan[i]
@@ -306,17 +290,34 @@ def main():
                 _emit(a, doc, section, case, [dict(got, args=[str(x) for x in args[1:]])], t_start)
                 continue
             row, fut = got
-            if fut is None:  # unavailable
-                _emit(a, doc, section, case, [row], t_start)
-                continue
-            job = _safe(fut.result)
-            if "error" in job:
-                _emit(a, doc, section, case, [dict(row, **job)], t_start)
+            job = fut and _safe(fut.result)
+            if job is None or "error" in job:  # unavailable, or the compile failed
+                _emit(a, doc, section, case, [dict(row, **(job or {}))], t_start)
                 continue
             in_flight = sum(1 for f in compiles if not f.done()) + sum(1 for f in futures.values() if f.running())
             rows = _safe(measure, row, job, a.repeats, stages, in_flight)
             _emit(a, doc, section, case, rows if isinstance(rows, list) else [dict(row, **rows)], t_start)
             del job
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--algos", default="q,idrrl,drrl")
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--steps", type=int, default=10000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--backends", default="fused,xla")
+    ap.add_argument("--scaling", default="", help="comma-separated seed counts for MC3D Q agent-steps/s")
+    ap.add_argument("--scaling-steps", type=int, default=2000)
+    ap.add_argument("--check", action="store_true", help="also compare the kernel with its reference per case")
+    ap.add_argument("--check-cases", default="", help="the cases --check runs (default: --cases)")
+    ap.add_argument("--ablate", action="store_true", help="Swimmer6 Q fused with 1 Euler substep or 8 tilings")
+    ap.add_argument("--workers", type=int, default=0, help="compile threads (0: half the host's cores)")
+    a = ap.parse_args()
+    doc, t_start = {"results": [], "scaling": [], "fused_check": []}, time.time()
+    run_plan(a, doc, _plan(a), a.workers or max(1, (os.cpu_count() or 2) // 2), t_start)
     for case in (
         (a.check_cases or a.cases).split(",") if a.check else ()
     ):  # after every timing: a slow check cannot cost one
