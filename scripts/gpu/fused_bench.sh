@@ -12,7 +12,7 @@
 #            cuobjdump on the PTX and cubin of the serialized executables, static global-load /
 #            atomic / barrier counts (scripts/bench/fused_profile.py -> $OUT/profile.json, $OUT/ptx/);
 #            PROFILE_TIME=1 also times each with the reset branch and without; PROFILE_BESIDE=1 runs
-#            it in the background beside the figure set (it compiles only: host cores, not the card)
+#            it in the background beside the figure set (it compiles only: host cores 0-1, not the card)
 #   masked   the masked kernel (episode_budget, shared hashed table) on a quick authors config,
 #            fused vs xla and kernel vs reference: scripts/bench/fused_masked_check.py -> $OUT/masked_check.json
 #   figures  the seed-000 figure set (FIGURES, default configs/idrrl_figures.yaml) with every
@@ -78,9 +78,9 @@ if has masked; then
   stamp masked_done
 fi
 if has figures && [ "$(left)" -gt 20 ]; then
-  if has profile && [ -n "${PROFILE_BESIDE:-}" ]; then  # compiles only: on the last two host cores, niced
-    c=$(( $(nproc) > 2 ? $(nproc) - 2 : 0 ))
-    ( timeout "$(left)" nice -n 19 taskset -c "$c-$(( $(nproc) - 1 ))" \
+  if has profile && [ -n "${PROFILE_BESIDE:-}" ]; then  # compiles only, niced, on the cores of the first
+    # (MountainCar3D) runs, which finish soonest; the swimmer runs, the longest, keep theirs
+    ( timeout "$(left)" nice -n 19 taskset -c "0-$(( $(nproc) > 1 ? 1 : 0 ))" \
         bash -c "$(declare -f profile); profile" ) &
   fi
   s=$(date +%s)
