@@ -240,6 +240,7 @@ def main() -> None:
     ap.add_argument("--arch", default="sm_90")
     ap.add_argument("--ptx-dir", default="ptx")
     ap.add_argument("--time-branch", action="store_true")
+    ap.add_argument("--dump", default="", help="also profile every .ptx under this XLA dump folder (--xla_dump_to)")
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     ptxas = find_ptxas()
@@ -269,6 +270,15 @@ def main() -> None:
         with open(a.out, "w") as f:
             json.dump(doc, f, indent=1)
         print(json.dumps(row), flush=True)
+    if a.dump:  # the PTX XLA wrote to its dump, if any: the same rows per file
+        paths = sorted(glob.glob(os.path.join(a.dump, "**", "*.ptx"), recursive=True))
+        doc["dump_ptx"] = [os.path.basename(x) for x in paths]
+        for path in paths:
+            text = open(path).read()
+            stem = os.path.basename(path)[:-4]
+            doc["rows"].append({"dump": stem, "kernels": kernel_rows([text], [], ptxas, None, a.arch, stem, a.ptx_dir)})
+        with open(a.out, "w") as f:
+            json.dump(doc, f, indent=1)
 
 
 if __name__ == "__main__":

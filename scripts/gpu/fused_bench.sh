@@ -62,10 +62,14 @@ if has bench; then
   echo "learner_step rc=$?" >> "$OUT/jobs.txt"
   stamp bench_done
 fi
-profile() {
-  python3 scripts/bench/fused_profile.py --pairs "$PROFILE_PAIRS" --seeds "$SEEDS" --steps "$STEPS" \
-    --ptx-dir "$OUT/ptx" ${PROFILE_TIME:+--time-branch} --out "$OUT/profile.json" > "$OUT/logs/profile.log" 2>&1
+profile() {  # also an XLA dump of its modules, in case the executables hold no PTX ($OUT/dump_files.txt lists it)
+  rm -rf /tmp/fused_profile_dump
+  XLA_FLAGS="${XLA_FLAGS:-} --xla_dump_to=/tmp/fused_profile_dump --xla_dump_hlo_module_re=.*fused.*" \
+    python3 scripts/bench/fused_profile.py --pairs "$PROFILE_PAIRS" --seeds "$SEEDS" --steps "$STEPS" \
+    --ptx-dir "$OUT/ptx" ${PROFILE_TIME:+--time-branch} --dump /tmp/fused_profile_dump --out "$OUT/profile.json" \
+    > "$OUT/logs/profile.log" 2>&1
   echo "profile rc=$? wall_s=$(( $(date +%s) - T0 ))" >> "$OUT/jobs.txt"
+  find /tmp/fused_profile_dump -type f -printf "%s %f\n" 2>/dev/null | sort -k2 | head -400 > "$OUT/dump_files.txt"
 }
 if has profile && [ -z "${PROFILE_BESIDE:-}" ]; then
   timeout "$(left)" bash -c "$(declare -f profile); profile"
