@@ -52,6 +52,18 @@ def conv_param_count(widths, channels: int = 3) -> int:
     return total
 
 
+def batch_norm(train: bool) -> nn.BatchNorm:
+    """The BatchNorm of every stage: PyTorch's momentum (0.1 of the new batch, flax's 0.9 of the
+    old) and the two-pass variance E[(x - mean)^2], as PyTorch's ``BatchNorm2d`` computes it.
+
+    flax's default one-pass E[x^2] - E[x]^2 cancels in float32 when a channel's mean is large
+    next to its spread (2 % of the variance lost at mean^2 / var ~ 1e5 on the 1D task's images),
+    and by an amount that depends on the order of the sum, so the vmapped and the single-seed
+    programs normalised by different variances (docs/guide/srl.md, "vmap over seeds").
+    """
+    return nn.BatchNorm(use_running_average=not train, momentum=0.9, use_fast_variance=False)
+
+
 class ConvTrunk(nn.Module):
     """The three conv stages: float images [B, H, W, C] -> flat features [B, h*w*c]."""
 
@@ -61,7 +73,7 @@ class ConvTrunk(nn.Module):
     def __call__(self, x, train: bool):
         for k, s, c in zip(_KERNELS, _STRIDES, self.widths):
             x = nn.Conv(c, (k, k), strides=(s, s), padding="SAME", use_bias=False)(x)
-            x = nn.BatchNorm(use_running_average=not train, momentum=0.9)(x)
+            x = batch_norm(train)(x)
             x = nn.max_pool(nn.relu(x), (3, 3), strides=(2, 2), padding="SAME")
         return x.reshape(x.shape[0], -1)
 
@@ -79,7 +91,7 @@ class ConvDecoder(nn.Module):
         x = nn.Dense(h * w * c)(z).reshape(z.shape[0], h, w, c)
         while 2 * h <= self.image_shape[0] // 2 or 2 * w <= self.image_shape[1] // 2:
             x = nn.ConvTranspose(c, (3, 3), strides=(2, 2), padding="SAME")(x)
-            x = nn.relu(nn.BatchNorm(use_running_average=not train, momentum=0.9)(x))
+            x = nn.relu(batch_norm(train)(x))
             h, w = 2 * h, 2 * w
         x = nn.ConvTranspose(self.image_shape[2], (4, 4), strides=(2, 2), padding="SAME")(x)
         return _fit(x, self.image_shape)

@@ -157,3 +157,15 @@ def test_conv_configurations_scale_the_encoder():
     assert counts == [1953, 83520, 787815]  # 3*7*49 + 7*7*9*2 + 2*21 = 1953, ...
     assert feature_shape((64, 64), CONV_CONFIGS[2]) == (2, 2, 64)
     np.testing.assert_equal(feature_shape((8, 8), (7, 7, 7)), (1, 1, 7))
+
+
+def test_batch_norm_variance_survives_a_large_mean():
+    """A channel of mean 1000 and std 0.1: the two-pass variance normalises it to unit spread;
+    flax's one-pass E[x^2] - E[x]^2 loses it to float32 cancellation (ulp(1e6) = 0.06 ~ var)."""
+    from jaxrl_hrc.srl.encoders import batch_norm
+
+    x = 1000.0 + 0.1 * jax.random.normal(jax.random.PRNGKey(0), (256, 1, 1, 2))
+    bn = batch_norm(True)
+    y, _ = bn.init_with_output(jax.random.PRNGKey(1), x, mutable=["params", "batch_stats"])
+    np.testing.assert_allclose(np.std(np.asarray(y), axis=(0, 1, 2)), 1.0, rtol=1e-2)
+    np.testing.assert_allclose(np.mean(np.asarray(y), axis=(0, 1, 2)), 0.0, atol=2e-2)

@@ -19,6 +19,19 @@ def _label(r, axis):
     return f"{axis}={e[axis]}" if e.get("input") == "srl" else e.get("input", "?")
 
 
+def _finish(fig, ax, path: Path, xlabel: str, ylabel: str, title: str = "") -> Path:
+    """Label, legend and save one figure to ``path``; closes it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def plot_curves(folder: Path, summary: dict, axis: str, name: str) -> list[Path]:
     """``<name>_curves_<task>_<algo>.png``: seed-mean return per twentieth of training."""
     paths = []
@@ -32,15 +45,8 @@ def plot_curves(folder: Path, summary: dict, axis: str, name: str) -> list[Path]
             y = np.array([np.nan if c is None else c for c in e["curve_mean"]], float)
             x = (np.arange(len(y)) + 0.5) * e.get("rl_total_steps", len(y)) / len(y)
             ax.plot(x, y, marker=".", label=_label(r, axis))
-        ax.set_xlabel("env steps")
-        ax.set_ylabel("episode reward (seed mean)")
-        ax.set_title(f"{task} {algo}")
-        ax.legend(fontsize=7)
-        fig.tight_layout()
         path = folder / f"{name}_curves_{task}_{algo}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_finish(fig, ax, path, "env steps", "episode reward (seed mean)", f"{task} {algo}"))
     return paths
 
 
@@ -63,12 +69,6 @@ def plot_table(folder: Path, summary: dict, table: str | None = None) -> list[Pa
             ys = [r[key] if key else r["extra"]["gtc_mean"] for r in rs]
             es = [r[sem] for r in rs] if sem else None
             ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=f"{task} {algo}")
-        ax.set_xlabel(axis)
-        ax.set_ylabel("mean reward, last episodes" if key else "GTC_mean")
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        path = folder / f"{table}_{name}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        paths.append(path)
+        ylabel = "mean reward, last episodes" if key else "GTC_mean"
+        paths.append(_finish(fig, ax, folder / f"{table}_{name}.png", axis, ylabel))
     return paths
