@@ -171,6 +171,7 @@ def main(argv=None):
     ap.add_argument("--pd-delay", type=int, default=None, help="override BallTableParams.pd_delay (env steps)")
     ap.add_argument("--pos-rate", type=float, default=None, help="override BallTableParams.pos_rate (m per step)")
     ap.add_argument("--pd-noise", type=float, default=None, help="override BallTableParams.pd_noise (m)")
+    ap.add_argument("--rot-rate", type=float, default=None, help="override BallTableParams.rot_rate (rad per step)")
     ap.add_argument("--robot", default="fetch", choices=("fetch", "mocap"), help="BallTable's robot option")
     ap.add_argument("--plot", metavar="JSON", help="only draw the heatmap PNG of a summary JSON written before")
     args = ap.parse_args(argv)
@@ -189,6 +190,7 @@ def main(argv=None):
             ("pd_delay", args.pd_delay),
             ("pos_rate", args.pos_rate),
             ("pd_noise", args.pd_noise),
+            ("rot_rate", args.rot_rate),
         )
         if v is not None
     }
@@ -228,6 +230,7 @@ def main(argv=None):
                     "pd_delay": int(params.pd_delay),
                     "pos_rate": float(params.pos_rate),
                     "pd_noise": float(params.pd_noise),
+                    "rot_rate": float(params.rot_rate),
                     "robot": args.robot,
                     "run_s_including_compile": round(run_s, 2),
                 },

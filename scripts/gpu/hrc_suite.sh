@@ -32,7 +32,8 @@
 # HRC_PARTS='{"A": [[4], ["none"]]}' picks other processes (letters A-Z, each [[DOF, ...],
 # [regime, ...]]; a process runs its groups one after another). HRC_RESERVE (default 45 s): the
 # processes stop that long before LIMIT, so the merge and assembly always run. HRC_PD_JSON=0
-# skips the docs-format PD grid. HRC_MPS=0 leaves MPS alone.
+# skips the docs-format PD grid; HRC_PD_ALT (a JSON list of BallTableParams overrides) adds the
+# grid at other PD constants. HRC_MPS=0 leaves MPS alone.
 # The host needs, besides jax: mujoco, mujoco-mjx, flax, optax, gymnasium, gymnasium-robotics (the
 # Fetch model's files), pyyaml, pyarrow, matplotlib, scipy (BUNDLE, or .whl/ installed on PYTHONPATH).
 set -u
@@ -67,6 +68,24 @@ LIMIT_ALL=$LIMIT; LIMIT=$(( LIMIT - ${HRC_RESERVE:-45} ))
 # PD alone (small programs, beside the groups' compiles): the docs-format grid and the suite's grids
 [ "${HRC_PD_JSON:-1}" = 0 ] || job hrc_pd_json $CORES $GPU python3 -m scripts.ball_table_pd_baseline --robot $ROBOT --out $OUT/ball_table_pd_baseline.json
 job hrc_pd_alone $CORES $GPU $SUITE --config $P/hrc_all.yaml --out $OUT/hrc --pd-alone-only
+# HRC_PD_ALT='[{"roll_gain": 2.5}, ...]': the same 10 x 10 x 10 grid with other PD constants, one
+# program for all (the calibration's neighbours at full size), one JSON line each in pd_alt.jsonl
+if [ -n "${HRC_PD_ALT:-}" ]; then
+  cat > "$OUT/pd_alt.py" <<'EOF'
+import json, os, sys
+import numpy as np
+from envs_mjx.ball_table import BallTable
+from scripts.ball_table_pd_baseline import grid_fn, run_grid
+env = BallTable(dof=2, collaborator="pd", robot=sys.argv[2])
+fn, p, d = grid_fn(env), np.linspace(0.1, 1.25, 10), np.linspace(0.1, 1.1, 10)
+for s in json.loads(os.environ["HRC_PD_ALT"]):
+    ret, length, wall, _ = run_grid(p, d, 10, env=env, fn=fn, **s)
+    row = {"overrides": s, "grid_return_mean": ret.mean(-1).round(3).tolist(), "grid_length_mean": length.mean(-1).round(2).tolist(), "wall_s": round(wall, 2)}
+    with open(sys.argv[1], "a") as f:
+        f.write(json.dumps(row) + "\n")
+EOF
+  job hrc_pd_alt $CORES $GPU python3 $OUT/pd_alt.py $OUT/pd_alt.jsonl $ROBOT
+fi
 # each process writes its own folder (a results folder has one writer: engine.store.lock)
 for k in {A..Z}; do
   [ -f $P/hrc_$k.yaml ] || continue

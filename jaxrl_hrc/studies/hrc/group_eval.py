@@ -213,7 +213,7 @@ class Programs:
         if prog is not None:
             try:
                 return np.asarray(prog(pol, *self.args[stage]))
-            except (TypeError, ValueError) as err:  # a shape or dtype the shapes did not foresee
+            except Exception as err:  # noqa: BLE001 - a shape or dtype the shapes did not foresee, say
                 _say(f"precompiled {stage} did not fit ({err}); compiling it now")
         return np.asarray(jax.jit(self.fns[stage])(pol, *self.args[stage]))
 
