@@ -92,13 +92,13 @@ def episode(stage: StageOne, max_steps: int = 2000) -> tuple[float, int, float]:
         keys = stage.keys(s)
         q = stage.q(keys)
         a = stage.act(q)
-        s2, r, goal = mc3d_step(s, a)
-        delta = r + stage.gamma * stage.q(stage.keys(s2)).max() - q[a]
+        s_next, r, goal = mc3d_step(s, a)
+        delta = r + stage.gamma * stage.q(stage.keys(s_next)).max() - q[a]
         for k in keys:
             stage.table[k][a] += stage.alpha / stage.T * delta
         same += int(np.argmax(q)) == int(np.argmax(stage.q(keys)))
         ret += r
-        s = s2
+        s = s_next
         if goal:
             break
     return same / t, t, ret
