@@ -50,7 +50,7 @@ job evolution "${CORES_EVO:-5-6}" "$GPU" $RUN --out "$OUT/evolution" --set "vari
   --set evolution.max_wall_s="$EVO_WALL" ${EVO_SET:-}
 if [ "${SWEEP:-1}" != 0 ]; then
   job sweep "${CORES_SWEEP:-7}" "$GPU" python3 scripts/bench/keepaway.py --policies hand_coded \
-    --batches "${SWEEP_BATCHES:-1,16,256,1024,4096,16384}" --cycles "${SWEEP_CYCLES:-2000}" --out "$OUT/keepaway_sweep.json"
+    --batches "${SWEEP_BATCHES:-1,4,16,64,256,1024,4096,16384}" --cycles "${SWEEP_CYCLES:-2000}" --out "$OUT/keepaway_sweep.json"
 fi
 wait
 for d in td_cmac td_tables evolution; do  # a finished study needs no checkpoint; a cut one keeps it
