@@ -14,8 +14,9 @@ its static instruction counts (global loads, atomics, shared-memory loads and st
 --dump-resource-usage`` on the cubin gives the same for the binary XLA loads. Occupancy is the warps
 an SM can hold (H100: 65,536 registers allocated per warp in units of 256, at most 64 warps and 32
 blocks per SM, 228 KB of shared memory) over 64. ``--time-branch``: µs per step of the same update
-with the reset's reads in a branch (``fused.program.Program.reset_branch``, the default) and read
-masked at every step (``JAXRL_HRC_FUSED_RESET_BRANCH=0``), median of 3 calls of ``--steps``.
+with the work in branches (``fused.program.Program.branches``, the default: the reset's reads
+only when an episode ended, a stage's only when a seed has reached it) and computed masked at
+every step (``JAXRL_HRC_FUSED_BRANCHES=0``), median of 3 calls of ``--steps``.
 """
 
 from __future__ import annotations
@@ -217,14 +218,14 @@ def profile_case(case, algo, a, ptxas, cuobjdump) -> dict:
         stages = ("first", "last") if algo == "idrrl" else ("first",)
         timed = {}
         for flag in ("1", "0"):
-            os.environ["JAXRL_HRC_FUSED_RESET_BRANCH"] = flag
+            os.environ["JAXRL_HRC_FUSED_BRANCHES"] = flag
             r, j = (row, job) if flag == "1" else _compile(case, algo, a.steps, a.seeds)
             timed["branch" if flag == "1" else "masked"] = [
                 {k: x[k] for k in ("stage", "us_per_step", "us_per_step_each", "compile_s") if k in x}
                 for x in ls.measure(r, j, 3, stages)
             ]
-        os.environ.pop("JAXRL_HRC_FUSED_RESET_BRANCH")
-        out["reset_branch_timing"] = timed
+        os.environ.pop("JAXRL_HRC_FUSED_BRANCHES")
+        out["branches_timing"] = timed
     return out
 
 

@@ -11,7 +11,7 @@
 #            default the swimmers' Q and Swimmer3 IDRRL) as XLA compiled them: ptxas -v and
 #            cuobjdump on the PTX and cubin of the serialized executables, static global-load /
 #            atomic / barrier counts (scripts/bench/fused_profile.py -> $OUT/profile.json, $OUT/ptx/);
-#            PROFILE_TIME=1 also times each with the reset branch and without; PROFILE_BESIDE=1 runs
+#            PROFILE_TIME=1 also times each with the step's branches and without; PROFILE_BESIDE=1 runs
 #            it in the background beside the figure set (it compiles only: host cores 0-1, not the card)
 #   masked   the masked kernel (episode_budget, shared hashed table) on a quick authors config,
 #            fused vs xla and kernel vs reference: scripts/bench/fused_masked_check.py -> $OUT/masked_check.json
@@ -22,8 +22,8 @@
 #            (fused demonstrators on a GPU: seconds; runs with the same spec share the cache; $OUT/demos_meta/:
 #            each collection's metadata); FIG_DEMOS=first collects them before the runs start (one
 #            process per config); FIG_MODE=sequential: `jaxrl-hrc run FIGURES`, one run after another.
-#            First the MC3D Q kernel is compiled ($OUT/smoke.json): if it fails, the runs read the
-#            reset masked at every step (JAXRL_HRC_FUSED_RESET_BRANCH=0).
+#            First the MC3D IDRRL kernel is compiled ($OUT/smoke.json): if it fails, the runs compute
+#            the step's branched work masked at every step instead (JAXRL_HRC_FUSED_BRANCHES=0).
 # $OUT/wall.txt: seconds since the start at the end of each part.
 #
 #   OUT=runs/fused LIMIT=270 bash scripts/gpu/fused_bench.sh
@@ -89,12 +89,13 @@ if has figures && [ "$(left)" -gt 20 ]; then
   fi
   s=$(date +%s)
   # which backend each variant resolves to here (backend auto: fused on a GPU where covered)
-  timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1
-  # the MC3D Q kernel compiled (not run) with the reset branch: if Triton refuses it, every run reads the reset masked
-  timeout 60 python3 scripts/bench/fused_profile.py --pairs mc3d:q --seeds "$SEEDS" --steps "$STEPS" --ptx-dir "$OUT/ptx" \
+  timeout "$(left)" python3 scripts/bench/fused_coverage.py "$FIGURES" --out "$OUT/coverage.json" > "$OUT/logs/coverage.log" 2>&1 &
+  # the MC3D IDRRL kernel compiled (not run) with its branches (stages, reset): if Triton refuses them, every run
+  # computes that work masked at every step
+  timeout 60 python3 scripts/bench/fused_profile.py --pairs mc3d:idrrl --seeds "$SEEDS" --steps "$STEPS" --ptx-dir "$OUT/ptx" \
     --out "$OUT/smoke.json" > "$OUT/logs/smoke.log" 2>&1
   if ! python3 -c "import json, sys; sys.exit(any('error' in r for r in json.load(open(sys.argv[1]))['rows']))" "$OUT/smoke.json"; then
-    export JAXRL_HRC_FUSED_RESET_BRANCH=0; echo "reset branch off (the smoke compile failed)" >> "$OUT/jobs.txt"
+    export JAXRL_HRC_FUSED_BRANCHES=0; echo "branches off (the smoke compile failed)" >> "$OUT/jobs.txt"
   fi
   stamp smoke_done
   if [ "${FIG_DEMOS:-inline}" = first ]; then

@@ -341,17 +341,32 @@ def test_staged_kernel_lowers_to_triton():
 
 
 @pytest.mark.slow
-def test_reset_branch_changes_nothing(monkeypatch):
-    """The reset's reads in a branch taken only when a seed ended (``Program.reset_branch``, the
-    default) give the same run as reading them masked at every step: 2,000 steps of the plain-JAX
-    reference with resets, stage switches and majority shaping."""
+def test_branches_change_nothing(monkeypatch):
+    """The work in branches (``Program.branches``, the default: the reset's reads only when a seed
+    ended, a stage's tile indices and reads only when a seed is at or past it) gives the same run
+    as computing it all, masked, at every step: 2,000 steps of the plain-JAX reference with resets,
+    stage switches and majority shaping. Under the reference's vmap over seeds a cond is a select of
+    both branches, so this checks the skipped branch's values; the kernel, whose conds stay conds
+    (counted here), equals the reference in ``test_idrrl_kernel_equals_reference``."""
     import dataclasses
 
     kw = dict(dims=[1, 3], reuse_shaping=-0.1)
     on = _run("MountainCar3D", "reference", **kw)
     orig = ft.staged_program
-    monkeypatch.setattr(ft, "staged_program", lambda *a, **k: dataclasses.replace(orig(*a, **k), reset_branch=False))
+    monkeypatch.setattr(ft, "staged_program", lambda *a, **k: dataclasses.replace(orig(*a, **k), branches=False))
     off = _run("MountainCar3D", "reference", **kw)
-    assert orig is not ft.staged_program
     _assert_equal_runs(off, on)
     assert (np.asarray(on[1]["n_episodes"]) >= 2000 // 60).all()
+    cfg, stages = _stages("MountainCar3D", "idrrl", **kw)
+    env, p = _env("MountainCar3D")
+    cfg = dict(cfg, n_eval_episodes=0)
+
+    def n_conds():
+        tr = ft.make_fused_staged_trainer(cfg, env, stages, impl="interpret")
+        c = jax.vmap(tr.init, (0, None, None))(jax.random.split(jax.random.key(0), 2), HP, p)
+        return str(jax.make_jaxpr(jax.vmap(lambda x: tr.update(x, HP, p)))(c)).count(" cond[")
+
+    masked = n_conds()
+    monkeypatch.undo()
+    # 3 stages: 2 stage branches for s', the reset branch and its own 2 stage branches
+    assert n_conds() - masked == 2 + 1 + 2

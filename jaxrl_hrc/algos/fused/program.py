@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxrl_hrc.algos.fused.spec import STREAM_EXPLORE, STREAM_RANDOM_ACTION, STREAM_TIE, hash_uniform, lowbias32
+from jaxrl_hrc.algos.fused.choice import first_argmax, policy, rule_step
 from jaxrl_hrc.approx.tile_coding import TileCoder
 
 f32 = np.float32
@@ -66,9 +66,11 @@ class Program:
     n_seeds: int = 1
     block: int = 1
     num_warps: int = 1
-    # the reset's reads in a branch taken only when a seed of the block ended (``_reset_when_done``);
-    # JAXRL_HRC_FUSED_RESET_BRANCH=0 reads them masked at every step instead (the same results)
-    reset_branch: bool = field(default_factory=lambda: os.environ.get("JAXRL_HRC_FUSED_RESET_BRANCH", "1") != "0")
+    # work in branches (``lax.cond``): the reset's reads only when a seed of the block ended
+    # (``_reset_when_done``), a stage's tile indices and reads only when a seed of the block is at or
+    # past it (``read_stages``); JAXRL_HRC_FUSED_BRANCHES=0 computes them at every step, masked
+    # (the same results)
+    branches: bool = field(default_factory=lambda: os.environ.get("JAXRL_HRC_FUSED_BRANCHES", "1") != "0")
 
     @property
     def n_actions(self) -> int:
@@ -139,17 +141,23 @@ class Memory(NamedTuple):
 
 def stage_rows(prog: Program, cols) -> list:
     """Every stage's active rows int32[B, T] (flat-table rows) of the observation ``cols``."""
-    z, out = None, []
-    for st in prog.stages:
-        x = cols
-        if st.components is not None:
-            if z is None:  # (x − μ)/σ, shared by the projected stages
-                z = [(c - f32(m)) / f32(s) for c, m, s in zip(cols, prog.mean, prog.scale)]
-            x = [_dot(z, row) for row in st.components]
-        rows = st.coder.group_tiles(x, width=prog.tile_width) + np.int32(st.offset)
-        real = tile_lanes(prog, rows.shape)
-        out.append(rows if real is None else jnp.where(real, rows, np.int32(st.offset)))  # padding: in range
-    return out
+    z = _standardized(prog, cols)
+    return [_rows_of(prog, st, cols, z) for st in prog.stages]
+
+
+def _standardized(prog: Program, cols):
+    """(x − μ)/σ, shared by the projected stages (None when no stage projects)."""
+    if all(st.components is None for st in prog.stages):
+        return None
+    return [(c - f32(m)) / f32(s) for c, m, s in zip(cols, prog.mean, prog.scale)]
+
+
+def _rows_of(prog: Program, st: Stage, cols, z):
+    """One stage's active rows int32[B, T] of ``cols`` (``z``: the standardized observation)."""
+    x = cols if st.components is None else [_dot(z, row) for row in st.components]
+    rows = st.coder.group_tiles(x, width=prog.tile_width) + np.int32(st.offset)
+    real = tile_lanes(prog, rows.shape)
+    return rows if real is None else jnp.where(real, rows, np.int32(st.offset))  # padding: in range
 
 
 def tile_lanes(prog: Program, shape):
@@ -182,26 +190,67 @@ def staged_values(prog: Program, seed, rows, stage, shift, gather, only=None):
     stages after ``stage`` (and of the seeds outside ``only``) are not read. Also the frozen
     stages' majority greedy action (``idrrl.majority_action``: each k < stage votes for its
     first-index argmax, ties to the lowest action) where ``prog.shaping``, else None."""
+    terms = [_stage_term(prog, k, seed, r, stage, shift, gather, only) for k, r in enumerate(rows)]
+    return _combine(prog, terms)
+
+
+def _stage_term(prog: Program, k: int, seed, r, stage, shift, gather, only):
+    """Stage ``k``'s term of ``staged_values``: (its Q [B, A_pad], + shift where frozen; its
+    majority vote int32[B, A_pad] or None)."""
+    idx, m = row_index(prog, seed, r)
+    if prog.n_stages > 1:
+        m = m & (k <= stage)[:, None, None]
+    if only is not None:
+        m = m & only[:, None, None]
+    qk = jnp.sum(gather(idx, m), axis=1)
+    vote = None
+    if prog.shaping and k < prog.n_stages - 1:  # the last stage is never frozen
+        a_iota = jax.lax.broadcasted_iota(jnp.int32, qk.shape, 1)
+        valid = a_iota < prog.n_actions  # (a slice of m has no Triton lowering)
+        vote = ((a_iota == first_argmax(qk, valid)[:, None]) & (k < stage)[:, None]).astype(jnp.int32)
+    if prog.n_stages > 1:
+        qk = jnp.where((k < stage)[:, None], qk + shift, qk)
+    return qk, vote
+
+
+def _combine(prog: Program, terms):
+    """The stages' terms summed in stage order, and the majority of their votes."""
     total, votes = None, None
-    for k, r in enumerate(rows):
-        idx, m = row_index(prog, seed, r)
-        if prog.n_stages > 1:
-            m = m & (k <= stage)[:, None, None]
-        if only is not None:
-            m = m & only[:, None, None]
-        qk = jnp.sum(gather(idx, m), axis=1)
-        if prog.shaping and k < prog.n_stages - 1:  # the last stage is never frozen
-            a_iota = jax.lax.broadcasted_iota(jnp.int32, qk.shape, 1)
-            valid = a_iota < prog.n_actions  # (a slice of m has no Triton lowering)
-            vote = ((a_iota == first_argmax(qk, valid)[:, None]) & (k < stage)[:, None]).astype(jnp.int32)
-            votes = vote if votes is None else votes + vote
-        if prog.n_stages > 1:
-            qk = jnp.where((k < stage)[:, None], qk + shift, qk)
+    for qk, vote in terms:
         total = qk if total is None else total + qk
+        if vote is not None:
+            votes = vote if votes is None else votes + vote
     if votes is None:
         return total, None
     a_iota = jax.lax.broadcasted_iota(jnp.int32, votes.shape, 1)
     return total, first_argmax(votes, a_iota < prog.n_actions)
+
+
+def read_stages(prog: Program, seed, cols, stage, shift, gather, only=None):
+    """``(rows, q, majority)`` of the observation ``cols``: ``stage_rows`` and ``staged_values``.
+    With ``prog.branches`` a stage past every seed's current stage in the block is skipped in a
+    branch (its rows the stage's first row, its terms zero) instead of computed and masked: the
+    same values, since such a stage's rows are never read or selected and its terms are zero."""
+    if not prog.branches or prog.n_stages == 1:
+        rows = stage_rows(prog, cols)
+        return (rows, *staged_values(prog, seed, rows, stage, shift, gather, only))
+    z, hi = _standardized(prog, cols), jnp.max(stage)
+    B, Ap = seed.shape[0], prog.padded_actions
+    rows, terms = [], []
+    for k, st in enumerate(prog.stages):
+
+        def compute(k=k, st=st):
+            r = _rows_of(prog, st, cols, z)
+            return (r, *_stage_term(prog, k, seed, r, stage, shift, gather, only))
+
+        def skip(k=k, st=st):
+            vote = jnp.zeros((B, Ap), jnp.int32) if prog.shaping and k < prog.n_stages - 1 else None
+            return jnp.full((B, prog.tile_width), np.int32(st.offset)), jnp.zeros((B, Ap), jnp.float32), vote
+
+        r, qk, vote = compute() if k == 0 else jax.lax.cond(k <= hi, compute, skip)
+        rows.append(r)
+        terms.append((qk, vote))
+    return (rows, *_combine(prog, terms))
 
 
 def current_rows(rows, stage):
@@ -210,61 +259,6 @@ def current_rows(rows, stage):
     for k in range(1, len(rows)):
         out = jnp.where((stage == k)[:, None], rows[k], out)
     return out
-
-
-def hash_uniform_v(key, counter, stream):
-    """``hash_uniform`` with an array of stream numbers (uint32, broadcast against ``key``)."""
-    h = lowbias32(key ^ (stream * jnp.uint32(0x9E3779B9)))
-    h = lowbias32(h ^ (counter * jnp.uint32(0x85EBCA6B)))
-    return (h >> jnp.uint32(8)).astype(jnp.float32) * jnp.float32(1.0 / (1 << 24))
-
-
-def first_argmax(q, valid):
-    """argmax over the valid actions, ties to the first index (jnp.argmax): int32[B]."""
-    q = jnp.where(valid, q, -jnp.inf)
-    a_idx = jax.lax.broadcasted_iota(jnp.int32, q.shape, 1)
-    best = jnp.max(q, axis=1, keepdims=True)
-    return jnp.min(jnp.where(q == best, a_idx, q.shape[1]), axis=1)
-
-
-def policy(prog: Program, q, key, counter, epsilon, valid):
-    """ε-greedy on ``q`` [B, A_pad]: a uniform action with probability ε, else the argmax over
-    the valid actions with ties broken by hashed noise (one stream per action)."""
-    A, Ap = prog.n_actions, prog.padded_actions
-    a_idx = jax.lax.broadcasted_iota(jnp.int32, q.shape, 1)
-    noise = hash_uniform_v(key[:, None], counter, (a_idx + STREAM_TIE).astype(jnp.uint32))
-    qv = jnp.where(valid, q, -jnp.inf)
-    score = jnp.where((qv == jnp.max(qv, axis=1, keepdims=True)) & valid, noise, -1.0)
-    top = jnp.max(score, axis=1, keepdims=True)
-    greedy = jnp.min(jnp.where(score == top, a_idx, Ap), axis=1)
-    explore = hash_uniform(key, counter, STREAM_EXPLORE) < epsilon
-    rand_a = jnp.minimum((hash_uniform(key, counter, STREAM_RANDOM_ACTION) * f32(A)).astype(jnp.int32), A - 1)
-    return jnp.where(explore, rand_a, greedy)
-
-
-def rule_step(prog: Program, rule: tuple, unchanged, done):
-    """``idrrl.transfer_step`` on [B] counters: returns (counters, unchanged fraction, advanced)."""
-    threshold, patience, min_episodes, max_episodes, strict = prog.rule
-    stage, episodes, streak, updates, kept = rule
-    updates = updates + 1
-    kept = kept + unchanged.astype(jnp.int32)
-    fraction = kept.astype(jnp.float32) / updates.astype(jnp.float32)
-    converged = fraction > f32(threshold) if strict else fraction >= f32(threshold)
-    streak = jnp.where(done, jnp.where(converged, streak + 1, 0), streak)
-    episodes = episodes + done.astype(jnp.int32)
-    ready = (streak >= patience) & (episodes >= min_episodes)
-    if max_episodes:
-        ready = ready | (episodes >= max_episodes)
-    advance = done & ready & (stage < prog.n_stages - 1)
-    zero = jnp.zeros_like(stage)
-    new = (
-        stage + advance.astype(jnp.int32),
-        jnp.where(advance, zero, episodes),
-        jnp.where(advance, zero, streak),
-        jnp.where(done, zero, updates),
-        jnp.where(done, zero, kept),
-    )
-    return new, fraction, advance
 
 
 def _shared_tiles(prog: Program, rows2, rows):
@@ -296,18 +290,17 @@ def _reset(prog: Program, seed, b: Lanes, state, done, counter, rule, shift, mem
     start = prog.env.start(b.key, counter, p)
     state = tuple(jnp.where(done, s, x) for s, x in zip(start, state))
     stage = rule[0] if prog.staged else None
-    rows = stage_rows(prog, prog.env.obs(state))
-    q, majority = staged_values(prog, seed, rows, stage, shift, mem.gather, only=done)
+    rows, q, majority = read_stages(prog, seed, prog.env.obs(state), stage, shift, mem.gather, only=done)
     tiles = current_rows(rows, stage) if prog.n_stages > 1 else rows[0]
     return state, q, tiles, majority
 
 
 def _reset_when_done(prog: Program, seed, b: Lanes, state, done, counter, rule, shift, mem: Memory, p):
     """``_reset``, in a branch (``lax.cond``: Triton's scf.if) taken only when a seed of the block
-    ended (``prog.reset_branch``): a swimmer episode ends once in 1,000 steps, so most steps skip
+    ended (``prog.branches``): a swimmer episode ends once in 1,000 steps, so most steps skip
     the start state's tile indices (every stage's) and reads. The other branch returns what
     ``block_step`` then discards (only the done seeds take the reset's q, tiles and majority)."""
-    if not prog.reset_branch:
+    if not prog.branches:
         return _reset(prog, seed, b, state, done, counter, rule, shift, mem, p)
 
     def skip():
@@ -356,8 +349,7 @@ def block_step(prog: Program, seed, b: Lanes, counter, mem: Memory, hp, p) -> La
     done = done if active is None else done & active  # a frozen seed ends nothing
     stage = b.rule[0] if prog.staged else None
     # bootstrap on s' = the final observation (through truncation)
-    rows2 = stage_rows(prog, prog.env.obs(state))
-    q2, majority = staged_values(prog, seed, rows2, stage, shift, mem.gather)
+    rows2, q2, majority = read_stages(prog, seed, prog.env.obs(state), stage, shift, mem.gather)
     q2_max = jnp.max(jnp.where(valid_a, q2, -jnp.inf), axis=1)
     q_sa = jnp.sum(jnp.where(is_a, b.q, 0.0), axis=1)
     boot = q2_max if term is None or prog.terminal_bootstrap else jnp.where(term, f32(0.0), q2_max)
