@@ -52,7 +52,11 @@ def test_write_merges_the_value_based_and_evolution_folders(tmp_path):
         (d / "run_info.json").write_text(json.dumps({"versions": {"jax": "0.11.2"}, "date": folder}))
     doc = report.write([tmp_path / "td", tmp_path / "evo"], "cmd", tmp_path / "docs")
     assert [r["variant"] for r in doc["runs"]] == ["cmac", "evolution"] and doc["date"] == "td"
-    assert doc["partial"] is True and doc["wall_s"] == 300.0 and set(doc["timing"]) == {"cmac", "evolution"}
+    assert (
+        doc["partial"] is True
+        and doc["wall_s"] == 300.0
+        and doc["timing"] == {"td": {"cmac": {"wall_s": 1.0}}, "evo": {"evolution": {"wall_s": 1.0}}}
+    )
     assert {c["id"]: c["holds"] for c in doc["claims"]}["evolution_final"] is True
     raw = tmp_path / "docs" / "raw"
     assert set(json.loads((raw / "keepaway_curves.json").read_text())["curves"]) == {"cmac", "evolution"}

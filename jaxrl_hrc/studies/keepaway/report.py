@@ -39,12 +39,14 @@ def results_table(summary: dict) -> str:
 
 def gather(run_dirs):
     """(summary, curves, run_info, config) of one run folder or several (e.g. the value-based
-    phase and evolution run as separate processes): their variants, curves and timing merged;
-    run_info and config of the first, ``wall_s`` the longest."""
+    phase and evolution run as separate processes): their variants and curves merged, their
+    timing by folder name; run_info and config of the first, ``wall_s`` the longest (they run
+    side by side)."""
     dirs = [Path(d) for d in ([run_dirs] if isinstance(run_dirs, (str, Path)) else run_dirs)]
     summaries = [_load(d, "summary.json") for d in dirs]
     summary = {**summaries[0], "runs": [r for s in summaries for r in s.get("runs", [])]}
-    summary["timing"] = {k: v for s in summaries for k, v in s.get("timing", {}).items()}
+    if len(dirs) > 1:  # each folder's phases under its name (two folders may both have a td_phase)
+        summary["timing"] = {d.name: s.get("timing", {}) for d, s in zip(dirs, summaries)}
     summary["wall_s"] = max(s.get("wall_s", 0.0) for s in summaries)
     summary.pop("partial", None)
     if any(s.get("partial") for s in summaries):
@@ -73,7 +75,7 @@ def write(run_dirs, command: str, docs="docs/results", name: str = "keepaway") -
     (docs / f"{name}.json").write_text(json.dumps(doc, indent=1) + "\n")
     raw = docs / "raw"
     raw.mkdir(exist_ok=True)
-    (raw / f"{name}_curves.json").write_text(json.dumps({"curves": curves, "timing": summary["timing"]}) + "\n")
+    (raw / f"{name}_curves.json").write_text(json.dumps({"curves": curves, "timing": summary.get("timing", {})}) + "\n")
     dirs = [run_dirs] if isinstance(run_dirs, (str, Path)) else list(run_dirs)
     if len(dirs) > 1 and curves:
         from jaxrl_hrc.studies.keepaway import plots
