@@ -1,6 +1,7 @@
 """SRL training (jaxrl_hrc.srl.train), datasets (.dataset) and the frozen-encoder envs
 (.obs_wrappers): transition indices, the minibatch layout, a learning threshold on the 1D
-task (two vmapped seeds), best-epoch selection and the observation views."""
+task (two vmapped seeds), best-epoch selection, vmap over seeds against the single-seed
+program, and the observation views."""
 
 import jax
 import jax.numpy as jnp
@@ -73,6 +74,34 @@ def test_autoencoder_learns_on_the_1d_task(robot1d):
     z = embed_dataset(net, first, jnp.asarray(d["obs"]))
     gt = jnp.asarray(d["ground_truth"])
     assert float(metrics.gtc(z, gt)[1]) >= 0.8
+
+
+@pytest.mark.slow
+def test_vmap_over_seeds_is_the_single_seed_program(robot1d):
+    """At learning rate 0 the weights stay at their initial values and the BatchNorm averages
+    record each seed's minibatches in its own shuffled order: the vmapped seed and the
+    single-seed program agree on the first BatchNorm's averages and on the validation losses to
+    float rounding, so keys, shuffles, split and reductions are per seed (statistics pooled over
+    the seeds, or a shared shuffle, would move them by far more). With learning on, the two
+    differ by float rounding that training on near-identical 16 x 16 images amplifies
+    (docs/guide/srl.md, "vmap over seeds")."""
+    _, _, d = robot1d
+    raw = {"objectives": ["autoencoder"], "state_dim": 20, "conv_config": 1, "epochs": 2, "batch_size": 64}
+    spec = parse_spec({**raw, "lr": 0.0})
+    train = make_srl_train(spec, (16, 16, 3), 2, len(d["index"]))
+    data = {k: jnp.asarray(d[k]) for k in ("obs", "action", "reward", "index")}
+    keys = jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)])
+    both, hist = jax.jit(jax.vmap(train, in_axes=(0, None)))(keys, data)
+    one, hist1 = jax.jit(train)(keys[1], data)
+    second = jax.tree_util.tree_map(lambda a: a[1], both)
+    for a, b in zip(jax.tree_util.tree_leaves(one.params), jax.tree_util.tree_leaves(second.params)):
+        np.testing.assert_array_equal(a, b)
+    bn0, bn0_v = one.batch_stats["trunk"]["BatchNorm_0"], second.batch_stats["trunk"]["BatchNorm_0"]
+    for name in ("mean", "var"):
+        np.testing.assert_allclose(bn0_v[name], bn0[name], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(hist["val_loss"][1], hist1["val_loss"], rtol=1e-3)
+    first = both.batch_stats["trunk"]["BatchNorm_0"]["mean"][0]
+    assert float(jnp.max(jnp.abs(first - bn0["mean"]))) > 1e-4  # seed 0 saw other minibatches
 
 
 @pytest.mark.slow
