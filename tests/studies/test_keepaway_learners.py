@@ -230,3 +230,16 @@ def test_claims_verdicts_follow_the_tolerance_and_the_ranking():
     assert rows["cmac_start"]["holds"] is True
     text = claims.table(list(rows.values()))
     assert "does not hold" in text and "not tested" in text and "12-14 s" in text
+
+
+def test_pool_games_puts_a_runs_random_play_games_together():
+    from jaxrl_hrc.studies.keepaway import phases
+
+    # 2 runs x 2 games, 1 keeper, capacity 3 per game; game j of run r stored n[r, j] tuples
+    n = np.array([[2], [1], [0], [3]], np.int32)
+    s = np.arange(4 * 3, dtype=np.float32).reshape(4, 1, 3, 1)
+    buf = {"s": s, "a": s[..., 0].astype(np.int32), "n": n}
+    out = phases.pool_games(buf, runs=2, games=2)
+    np.testing.assert_array_equal(out["n"], [[3], [3]])
+    np.testing.assert_array_equal(out["s"][0, 0, :, 0], [0, 1, 3, 0, 0, 0])  # game 0: 0, 1; game 1: 3
+    np.testing.assert_array_equal(out["a"][1, 0], [9, 10, 11, 0, 0, 0])  # run 1: game 1's three

@@ -69,6 +69,7 @@ SECTIONS = {
     "explore": {
         "hours": Field(float, 0.5, min=1e-4, doc="random play per run gathered for VQQL and 2SRL"),
         "capacity": Field(int, 20_000, min=16, doc="tuples kept per keeper"),
+        "games": Field(int, 1, min=1, max=4096, doc="independent games sharing each run's random play"),
     },
     "vqql": {
         "n_centroids": Field(int, 64, min=1, doc="quantiser size per keeper (§7.2: 64)"),

@@ -77,14 +77,42 @@ def run_curves(
     return lps, np.stack(dsums), np.stack(cnts), games, time.perf_counter() - t0
 
 
-def explore(env, params, key, runs: int, hours: float, capacity: int, n_points: int):
-    """Random play (every keeper random), recording each keeper's tuples: (buffer [R, ...], curve)."""
+def explore(env, params, key, runs: int, hours: float, capacity: int, n_points: int, games: int = 1):
+    """Random play (every keeper random), recording each keeper's tuples.
+
+    Returns (buffer [R, ...], summed durations [points, R], episodes [points, R], episodes
+    per run [R], hours of play per point). With ``games`` > 1 each run's ``hours`` are played
+    by that many independent games of ``hours / games`` each, their tuples put together: the
+    same data as one long game (random keepers do not learn) in fewer sequential cycles.
+    """
     rec = learners.recorder(env.n_keepers)
-    buf0 = learners.recorder_init(env.n_keepers, env.n_features, capacity)
-    buf = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (runs,) + x.shape), buf0)
-    cycles = cycles_for(hours, n_points)
-    (buf,), dsum, cnt, games, _ = run_curves(env, params, key, [(rec, buf, np.zeros(runs), 1)], n_points, cycles)
-    return buf, dsum, cnt, np.asarray(games.episodes), cycles
+    cap = -(-capacity // games)  # per game
+    buf0 = learners.recorder_init(env.n_keepers, env.n_features, cap)
+    buf = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (runs * games,) + x.shape), buf0)
+    cycles = cycles_for(hours / games, n_points)
+    layout = [(rec, buf, np.zeros(runs * games), 1)]
+    (buf,), dsum, cnt, g, _ = run_curves(env, params, key, layout, n_points, cycles)
+    by_run = lambda x: np.asarray(x).reshape(x.shape[:-1] + (runs, games)).sum(-1)
+    return pool_games(buf, runs, games), by_run(dsum), by_run(cnt), by_run(g.episodes), cycles * games / CYCLES_PER_HOUR
+
+
+def pool_games(buf, runs: int, games: int):
+    """[R * g, N, C, ...] buffers of g games per run -> [R, N, g * C, ...], each keeper's stored
+    tuples first (game after game) and ``n`` their total."""
+    buf = jax.tree_util.tree_map(np.asarray, buf)
+    if games == 1:
+        return buf
+    n = buf["n"].reshape(runs, games, -1)  # [R, g, N]
+    out = {
+        k: np.zeros((runs, v.shape[1], games * v.shape[2]) + v.shape[3:], v.dtype) for k, v in buf.items() if k != "n"
+    }
+    for r in range(runs):
+        for k in range(n.shape[2]):
+            for name, arr in out.items():
+                parts = [buf[name][r * games + j, k, : n[r, j, k]] for j in range(games)]
+                got = np.concatenate(parts)
+                arr[r, k, : len(got)] = got
+    return {**out, "n": n.sum(1).astype(np.int32)}
 
 
 def vqql_params(key, buf, n_centroids: int, n_actions: int, iters: int):

@@ -70,8 +70,10 @@ def make_learner(base: str, env, params, cfg) -> play.Learner:
 def _explore(env, params, cfg, key, say):
     ex = cfg["explore"]
     n_pts = max(1, round(cfg["curve_points"] * ex["hours"] / cfg["hours"]))
-    buf, dsum, cnt, episodes, cycles = phases.explore(env, params, key, cfg["runs"], ex["hours"], ex["capacity"], n_pts)
-    hours_ex = dsum.shape[0] * cycles / phases.CYCLES_PER_HOUR
+    buf, dsum, cnt, episodes, per_point = phases.explore(
+        env, params, key, cfg["runs"], ex["hours"], ex["capacity"], n_pts, ex["games"]
+    )
+    hours_ex = dsum.shape[0] * per_point
     if say:
         n = np.asarray(buf["n"])
         say(f"random play: {hours_ex:.3f} h per run, tuples per keeper {n.min()}..{n.max()}")
