@@ -12,6 +12,9 @@ own DIR, merged afterwards); ``--assemble-only`` trains and evaluates nothing
 and writes DIR/hrc.json and DIR/plots/*.png from the groups that finished (say, on another
 machine). Without either flag it runs the whole suite, as the CLI does. Rerunning with the same
 DIR resumes: finished stages are skipped. ``scripts/gpu/hrc_suite.sh`` uses all three.
+``--merge DIR1 DIR2 ...`` merges suite folders that ran one config for consecutive seed ranges
+(``seeds: 3``, then ``seeds: 2, seed_offset: 3``) into ``--out`` and assembles it
+(``jaxrl_hrc.studies.hrc.merge``): how a suite too large for one call is continued.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from jaxrl_hrc.studies.hrc.suite_config import load_suite
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", required=True, help="suite YAML (configs/hrc_suite.yaml)")
+    ap.add_argument("--config", help="suite YAML (configs/hrc_suite.yaml); required unless --merge")
     ap.add_argument("--out", required=True, help="output folder (reused to resume)")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     ap.add_argument(
@@ -44,7 +47,25 @@ def main(argv=None) -> int:
         action="store_true",
         help="train and evaluate the config's groups only: no PD-alone grid, no hrc.json (a process beside others)",
     )
+    ap.add_argument(
+        "--merge",
+        nargs="+",
+        metavar="DIR",
+        help="suite folders of consecutive seed batches of one config: merge them into --out and assemble",
+    )
     args = ap.parse_args(argv)
+    if args.merge:
+        from jaxrl_hrc.studies.hrc.merge import merge_seed_batches
+
+        try:
+            cfg = merge_seed_batches(args.merge, args.out)
+        except (ValueError, FileNotFoundError) as err:
+            print(f"hrc_suite: error: {err}", file=sys.stderr)
+            return 2
+        run_suite(cfg, args.out, show_progress=not args.quiet, assemble_only=True)
+        return 0
+    if not args.config:
+        ap.error("--config is required (unless --merge)")
     if sum((args.assemble_only, args.pd_alone_only, args.groups_only)) > 1:
         print(
             "hrc_suite: error: --assemble-only, --pd-alone-only and --groups-only exclude each other", file=sys.stderr
