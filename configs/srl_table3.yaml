@@ -8,7 +8,8 @@ description: >-
   the mean reward of the last 100 episodes; PPO (Table 3, Fig. 5b) and DQN (Fig. 5a). PPO:
   Appendix A.3 (lr 2.5e-4, 4 epochs, clip 0.2, c1 0.5, c2 0.01, minibatches of 128) with
   32 envs x 16 steps per update. DQN: Appendix A.1 (lr 1e-4, batch 32, buffer 5e4, train
-  frequency 4, learning starts 500, target update 500, exploration 10% to 0.02) with 8 envs.
+  frequency 4, learning starts 500, target update 500, exploration 10% to 0.02) with 8 envs and,
+  as the toolbox, running observation normalisation of the states (not of the raw pixels).
 table: network
 values: [1, 2, 3]
 tasks: [MobileRobot1D, MobileRobot2D]
@@ -26,6 +27,6 @@ rl:
     hparams: {lr: 0.00025, gamma: 0.99, vf_coef: 0.5, ent_coef: 0.01, clip_eps: 0.2}
   dqn:
     static: {num_envs: 8, buffer_size: 50000, batch_size: 32, train_freq: 4, learning_starts: 500,
-             target_update_interval: 500}
+             target_update_interval: 500, normalize_obs: auto}
     hparams: {lr: 0.0001, gamma: 0.99, exploration_fraction: 0.1, eps_end: 0.02}
 metrics: {knn_k: 5, max_samples: 20000}

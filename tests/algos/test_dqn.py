@@ -1,5 +1,6 @@
-"""DQN: TD targets by hand, the replay ring, epsilon, probe envs with known Q-values, the
-pixel torso, config errors, and (slow) vmap determinism and learning on MobileRobot1D."""
+"""DQN: TD targets by hand, the replay ring, epsilon, probe envs with known Q-values, observation
+normalisation, the pixel torso, config errors, and (slow) vmap determinism and learning on
+MobileRobot1D."""
 
 import jax
 import jax.numpy as jnp
@@ -120,6 +121,34 @@ def test_probe_q_values_match_the_known_answer(two_step_run):
     q = dqn.q_values(dqn.net_config(PROBE_STATIC, env))(carry.online, jnp.eye(2))
     np.testing.assert_allclose(q, [[0.9, 0.9], [0.0, 1.0]], atol=0.1)
     assert int(metrics["n_episodes"]) == 1500 and int(carry.steps) == 3000
+
+
+class OffsetProbe(TwoStepProbe):
+    """The two-step probe seen through observations far from the origin: 100 + 3 one-hot(t)."""
+
+    def _obs(self, s):
+        return 100.0 + 3.0 * jax.nn.one_hot(jnp.minimum(s.time, 1), 2)
+
+
+def test_normalize_obs_stores_what_vecnormalize_returns():
+    """``normalize_obs`` (the toolbox's VecNormalize): the running mean and variance of the
+    observations the envs returned (two frames per episode, [103, 100] and [100, 103]), and the
+    replay holding them normalised (entries near +-1, not 100); "auto" is on for vectors only."""
+    env = OffsetProbe()
+    static = dict(PROBE_STATIC, total_steps=200, learning_starts=10_000, normalize_obs="on")
+    carry, _ = jax.jit(jaxrl_hrc.make_train("dqn", env, static))(jax.random.key(0), PROBE_HPARAMS)
+    np.testing.assert_allclose(carry.obs_norm.mean, [101.5, 101.5], atol=0.05)
+    np.testing.assert_allclose(carry.obs_norm.var, [2.25, 2.25], rtol=0.05)
+    stored = np.asarray(carry.replay.data["obs"])[100:200]
+    np.testing.assert_allclose(np.abs(stored), 1.0, atol=0.05)
+    np.testing.assert_allclose(np.abs(np.asarray(carry.obs)), 1.0, atol=0.05)  # the agent's view too
+    layout = dqn.train._layout
+    vec, _ = envs_mjx.make("MobileRobot1D", obs="state")
+    assert layout({"normalize_obs": "auto"}, vec).normalize and not layout({}, vec).normalize
+    pixels, _ = envs_mjx.make("MobileRobot1D", image_size=36)
+    assert not layout({"normalize_obs": "auto"}, pixels).normalize
+    with pytest.raises(ConfigError, match="static.normalize_obs"):
+        layout({"normalize_obs": "on"}, pixels)
 
 
 @pytest.mark.slow

@@ -11,8 +11,12 @@ Defaults follow the S-RL Toolbox's DQN (``rl_baselines/rl_algorithm/deepq.py``, 
 OpenAI baselines' ``deepq.learn``): lr 1e-4, gamma 0.99, buffer 1,000 transitions, batch 32,
 train_freq 4, learning_starts 500, target update every 500 steps, exploration over 10% of
 the run to 0.01, Huber loss, each gradient tensor clipped to norm 10, Double DQN on (baselines'
-default), dueling heads for pixels. Not reproduced: the toolbox's default prioritized replay
-(here uniform) and its running observation normalisation of state inputs (here raw).
+default), dueling heads for pixels. ``normalize_obs`` gives the toolbox's running observation
+normalisation (``createEnvs`` wraps every env but raw pixels in ``VecNormalize(norm_obs=True)``):
+the statistics of the observations the envs return are updated every vector step, the agent acts
+on and the replay stores the observations normalised as they were then; "auto" turns it on for
+vector observations and off for images; off by default, so other users keep raw inputs. Not
+reproduced: the toolbox's default prioritized replay (here uniform).
 Everything numeric is in ``hparams`` (traced), so ``jit(vmap(train))`` sweeps seeds and hparams.
 """
 
@@ -32,6 +36,7 @@ from jaxrl_hrc.algos.dqn.buffer import Replay, replay_add, replay_init, replay_s
 from jaxrl_hrc.algos.dqn.losses import dqn_loss
 from jaxrl_hrc.algos.dqn.networks import TORSOS, QNetConfig, QNetwork, resolve_torso
 from jaxrl_hrc.algos.ppo.episodes import vec_log_init, vec_log_step
+from jaxrl_hrc.algos.ppo.normalize import ObsNorm, normalize, obs_norm_init, obs_norm_update
 from jaxrl_hrc.core.episode_log import EpisodeLog
 from jaxrl_hrc.core.schema import ConfigError, Field, validate
 from jaxrl_hrc.core.trainer import Trainer, train_from_trainer
@@ -49,6 +54,9 @@ STATIC_SCHEMA = {
     "torso": Field(str, "auto", choices=TORSOS, doc="auto: conv for image obs [H, W, C], MLP for vectors"),
     "hidden": Field(list, [], item_type=int, doc="dense layers after the torso; []: [256] (conv), [64, 64] (MLP)"),
     "max_episodes": Field(int, 10_000, min=1, doc="episode-log capacity"),
+    "normalize_obs": Field(
+        str, "off", choices=("off", "on", "auto"), doc="running obs normalisation; auto: vectors only"
+    ),
 }
 HPARAM_SCHEMA = {
     "lr": Field(float, 1e-4, min=0.0),
@@ -67,11 +75,12 @@ class DQNCarry:
     opt_state: object
     replay: Replay
     env_state: object  # [N] batched
-    obs: jax.Array  # [N, *obs_shape]
+    obs: jax.Array  # [N, *obs_shape], normalised with normalize_obs
     key: jax.Array
     steps: jax.Array  # int32, env steps so far (all envs)
     log: EpisodeLog
     stats: dict  # last gradient step's loss and mean |TD|
+    obs_norm: ObsNorm  # running observation statistics (unused without normalize_obs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,6 +90,7 @@ class _Layout:
     config: QNetConfig
     steps_per_update: int
     n_updates: int
+    normalize: bool  # normalize_obs resolved ("auto": vector observations)
 
 
 def net_config(static: dict, env) -> QNetConfig:
@@ -101,7 +111,8 @@ def net_config(static: dict, env) -> QNetConfig:
 
 
 def q_values(config: QNetConfig):
-    """``apply(params, obs [..., *obs_shape]) -> Q [..., n_actions]``."""
+    """``apply(params, obs [..., *obs_shape]) -> Q [..., n_actions]`` (with ``normalize_obs``,
+    ``obs`` normalised by the carry's ``obs_norm``: ``ppo.normalize.normalize``)."""
     return QNetwork(config).apply
 
 
@@ -113,7 +124,19 @@ def _layout(static: dict, env) -> _Layout:
     per_update = s["train_freq"] * s["num_envs"]
     if s["total_steps"] < per_update:
         raise ConfigError(f"static.total_steps: must be >= train_freq*num_envs={per_update}, got {s['total_steps']}")
-    return _Layout(s, AutoReset(env), config, per_update, s["total_steps"] // per_update)
+    norm = s["normalize_obs"] == "on" or (s["normalize_obs"] == "auto" and config.torso == "mlp")
+    if norm and len(config.obs_shape) != 1:
+        raise ConfigError(f"static.normalize_obs: needs vector observations, got shape {config.obs_shape}")
+    return _Layout(s, AutoReset(env), config, per_update, s["total_steps"] // per_update, norm)
+
+
+def _observe(lay: _Layout, norm: ObsNorm, obs, *others):
+    """With ``normalize_obs``: ``obs`` [N, d] merged into the statistics (as ``VecNormalize``
+    does with what the envs return), then it and ``others`` normalised; else all unchanged."""
+    if not lay.normalize:
+        return norm, obs, *others
+    norm = obs_norm_update(norm, obs)
+    return norm, *(normalize(norm, x).astype(jnp.float32) for x in (obs, *others))
 
 
 def _optimizer(max_grad_norm):
@@ -130,6 +153,7 @@ def _init(lay: _Layout, key, hparams, env_params) -> DQNCarry:
     n = lay.s["num_envs"]
     key, k_net, k_reset = jax.random.split(key, 3)
     obs, env_state = jax.vmap(lay.env.reset, in_axes=(0, None))(jax.random.split(k_reset, n), env_params)
+    obs_norm, obs = _observe(lay, obs_norm_init(lay.config.obs_shape[-1] if lay.normalize else 1), obs)
     online = QNetwork(lay.config).init(k_net, obs[0])
     example = {
         "obs": obs[0],
@@ -150,6 +174,7 @@ def _init(lay: _Layout, key, hparams, env_params) -> DQNCarry:
         steps=jnp.zeros((), jnp.int32),
         log=vec_log_init(lay.s["max_episodes"], n),
         stats={"loss": zero, "td_abs": zero},
+        obs_norm=obs_norm,
     )
 
 
@@ -168,11 +193,12 @@ def _act_and_store(lay: _Layout, carry: DQNCarry, hparams, env_params) -> DQNCar
     action = jnp.where(explore, jax.random.randint(k_rand, (n,), 0, n_actions), jnp.argmax(q, -1)).astype(jnp.int32)
     v_step = jax.vmap(lay.env.step, in_axes=(0, 0, 0, None))
     obs, env_state, reward, term, trunc, info = v_step(jax.random.split(k_step, n), carry.env_state, action, env_params)
+    obs_norm, obs, final_obs = _observe(lay, carry.obs_norm, obs, info["final_obs"])
     transitions = {
         "obs": carry.obs,
         "action": action,
         "reward": reward,
-        "next_obs": info["final_obs"],
+        "next_obs": final_obs,
         "terminated": term,
     }
     return carry.replace(
@@ -182,6 +208,7 @@ def _act_and_store(lay: _Layout, carry: DQNCarry, hparams, env_params) -> DQNCar
         key=key,
         steps=carry.steps + n,
         log=vec_log_step(carry.log, reward, term | trunc),
+        obs_norm=obs_norm,
     )
 
 
