@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 from jaxrl_hrc.studies.keepaway import claims
+from jaxrl_hrc.studies.keepaway.config import VARIANTS
 
 VERSION_KEYS = ("jax", "jaxlib", "numpy", "scikit-learn", "python")
 
@@ -44,7 +45,9 @@ def gather(run_dirs):
     side by side)."""
     dirs = [Path(d) for d in ([run_dirs] if isinstance(run_dirs, (str, Path)) else run_dirs)]
     summaries = [_load(d, "summary.json") for d in dirs]
-    summary = {**summaries[0], "runs": [r for s in summaries for r in s.get("runs", [])]}
+    rank = {v: i for i, v in enumerate(VARIANTS)}  # §7's order, whichever folder a variant came from
+    runs = sorted((r for s in summaries for r in s.get("runs", [])), key=lambda r: rank.get(r["variant"], len(rank)))
+    summary = {**summaries[0], "runs": runs}
     if len(dirs) > 1:  # each folder's phases under its name (two folders may both have a td_phase)
         summary["timing"] = {d.name: s.get("timing", {}) for d, s in zip(dirs, summaries)}
     summary["wall_s"] = max(s.get("wall_s", 0.0) for s in summaries)
