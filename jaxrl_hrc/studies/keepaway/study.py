@@ -196,14 +196,19 @@ def td_phase(env, params, cfg, key, variants, say, ck=None, partial=None):
     state = ck.load("td") if ck else None
     wall0 = state.pop("wall_s") if state else 0.0
     t0 = time.perf_counter()
+    first = {}  # this call's first point (its compile included): the rate after it is the steady one
 
     def timing_of(dsum):
         wall = wall0 + time.perf_counter() - t0
         pts, n = int(dsum.shape[0]), int(dsum.shape[0] * cycles)
         out = {"wall_s": wall, "points": pts, "cycles_per_game": n, "games": int(dsum.shape[1]), "games_per_run": per}
+        if "s" in first and pts > first["points"]:
+            out["s_per_cycle"] = (time.perf_counter() - first["s"]) / ((pts - first["points"]) * cycles)
         return {"td_phase": out}
 
     def on_point(st):
+        first.setdefault("s", time.perf_counter())
+        first.setdefault("points", int(st["dsum"].shape[0]))
         if ck:
             ck.save("td", {**st, "wall_s": wall0 + time.perf_counter() - t0})
         if partial:
