@@ -205,6 +205,8 @@ def test_suite_config_errors_name_the_key():
         parse_suite({"env": {"robot": "ur5"}})
     with pytest.raises(ConfigError, match=r"^eval\.curve_starts"):
         parse_suite({"eval": {"curve_starts": 0}})
+    with pytest.raises(ConfigError, match=r"^run\.precompile: expected one of"):
+        parse_suite({"run": {"precompile": "yes"}})
     for name in ("configs/hrc_suite.yaml", "configs/quick/hrc_suite.yaml"):
         load_suite(name)
 
@@ -230,7 +232,7 @@ TINY = {
     },
     "env": {"robot": "mocap"},  # the CPU-cheaper model; the suite's code does not depend on it
     "eval": {"n_p": 2, "n_d": 3, "trials": 2, "v_extra": [1.5], "curve_starts": 2},
-    "run": {"chunks": 2, "plots": True},
+    "run": {"chunks": 2, "plots": True, "precompile": "on"},  # the GPU's way, on the CPU
 }
 
 

@@ -29,6 +29,7 @@ import json
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 import yaml
 
@@ -142,6 +143,12 @@ class _StageTimer:
         return result
 
 
+def _precompile(cfg: SuiteConfig) -> bool:
+    """Whether a group's evaluation programs compile in the background while it trains: on a
+    GPU the cores are idle meanwhile; on a CPU training itself needs them (``auto``)."""
+    return cfg.run["precompile"] == "on" or (cfg.run["precompile"] == "auto" and jax.default_backend() != "cpu")
+
+
 def _group_results(cfg: SuiteConfig, out: Path, group: str, regimes, stage, show_progress, assemble_only):
     """Train (or resume, or skip) one static group and evaluate it (``group_eval``); its
     evaluation programs compile in a background thread while it trains.
@@ -158,7 +165,8 @@ def _group_results(cfg: SuiteConfig, out: Path, group: str, regimes, stage, show
         return None
     else:
         programs = Programs(cfg, exp, regimes)
-        programs.start(wait_for=train_dir / "checkpoints")  # after training's own compile
+        if _precompile(cfg):
+            programs.start(wait_for=train_dir / "checkpoints")  # after training's own compile
         stage(f"train_{group}", lambda: run_experiment(exp, train_dir, resume=True, show_progress=show_progress))
     found = stage(f"eval_{group}", lambda: evaluate_group(cfg, exp, regimes, train_dir, out, programs, assemble_only))
     if found is None:

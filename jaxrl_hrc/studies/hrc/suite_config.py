@@ -10,7 +10,7 @@
     env: {robot: fetch}            # BallTable(robot=...): "fetch" (Fetch arms) or "mocap"
     eval: {n_p: 10, n_d: 10, trials: 10, v: 1.0, seed: 0,    # §5.1 grid
            v_extra: [-1.5, 1.5], curve_starts: 10}           # §4.3.1 speeds, Fig. 5.4 curves
-    run: {chunks: 10, max_batch_per_group: 0, plots: true}
+    run: {chunks: 10, max_batch_per_group: 0, plots: true, precompile: auto}
 
 Every error is a one-line ``ConfigError`` naming the dotted key.
 """
@@ -63,6 +63,12 @@ RUN_SCHEMA = {
     "max_batch_per_group": Field(int, 0, min=0, doc="sweep memory groups; 0: automatic"),
     "plots": Field(bool, True),
     "final_window": Field(int, 10, min=1),
+    "precompile": Field(
+        str,
+        "auto",
+        choices=("auto", "on", "off"),
+        doc="compile a group's evaluation programs while it trains; auto: unless the backend is the CPU",
+    ),
 }
 PARAM_KEYS = ("P_lo", "P_hi", "D_lo", "D_hi", "v_lo", "v_hi")
 
