@@ -59,20 +59,18 @@ ROBOTS = ("fetch", "mocap")
 # grid, v = 1; docs/results/ball_table_pd_baseline.md lists every setting tried and its grid):
 # - pos_rate 0.05 m per step: Gym's Fetch action scale (fetch_env._set_action), which the
 #   arm's inertia smooths (the mocap variant needs 0.02); rot_rate stays 0.1 rad
-# - height_gain 0.75 m per unit of u_x: at 0.4 the loop is so soft that D only adds damping and
-#   the best D is >= 0.4; at 1.0 a large D term turns the arm's and the strings' lag into an
-#   instability (D >= 0.6 cells fail within 2-4 s)
-# - roll_gain = height_gain / 0.4 rad per unit of u_y: a bar end 0.3 m out then moves 3/4 as
-#   far under roll as the bar does under height. At the full match (height_gain / 0.3) the
-#   derivative noise drives the roll into its rate limit (0.1 rad per step) and every D >= 0.77
-#   partner shakes the ball off within about 4 s (the grid's floor was 47, the thesis's about
-#   80); at height_gain / 0.5 the best D moves to 0.32
+# - height_gain 0.75 m per unit of u_x, roll_gain = height_gain / 0.3 (a bar end moves as far
+#   under roll as the bar under height, so both axes tilt the board alike): at 0.4 the loop is
+#   so soft that D only adds damping and the best D is >= 0.4; at 1.0 a large D term turns
+#   the arm's and the strings' lag into an instability (D >= 0.6 cells fail within 2-4 s). A
+#   softer roll (height_gain / 0.4) lifts the D >= 0.77 partners but moves the best D to 0.32
+#   (full grid: 49-347, D = 0.32 column 297 against 286 at 0.21)
 # - pd_delay 1 env step (0.04 s of reaction on top of the arm's and the board's own lag): at
 #   2 the low-D and high-P cells go unstable too
 # - pd_noise 0.005 m: a person's reading of a ball's position on a table an arm's length away
 #   is a few mm off; the derivative term amplifies it (D * sqrt(2) / dt), which is what makes
 #   D >= 0.6 gradually poor and keeps even the best partner near 350 rather than 380-390
-FETCH_PARAMS = {"pos_rate": 0.05, "height_gain": 0.75, "roll_gain": 0.75 / 0.4, "pd_delay": 1, "pd_noise": 0.005}
+FETCH_PARAMS = {"pos_rate": 0.05, "height_gain": 0.75, "roll_gain": 0.75 / 0.3, "pd_delay": 1, "pd_noise": 0.005}
 HUMAN, ROBOT = 0, 1  # manipulator index (scene.MANIPULATORS order, mocap order)
 
 
