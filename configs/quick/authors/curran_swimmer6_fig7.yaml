@@ -1,10 +1,10 @@
 # Curran et al. 2016 as the authors' C++ ran it (GitHub curranw/Core @5fbd292), where it differs
 # from the paper's text. Every setting and its file:line: docs/results/idrrl_fidelity.md.
 experiment: curran_authors_swimmer6_fig7_quick
-description: 'CPU twin of configs/authors/curran_swimmer6_fig7.yaml: same variants, tiny budgets and demonstrations.'
+description: 'CPU twin of configs/authors/curran_swimmer6_fig7.yaml: same variants, tiny budgets and demonstrations; the swimmer solver with the substeps in a loop (auto_scalar: the same arithmetic, a fraction of the compile).'
 env:
   name: Swimmer6
-  static: {actions: discrete, reward: velocity}
+  static: {actions: discrete, reward: velocity, solver: auto_scalar}
   params: {max_steps: 200, init_angle: 3.14159265}
 variants:
 - name: q

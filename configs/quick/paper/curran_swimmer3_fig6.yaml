@@ -1,10 +1,10 @@
 # Curran et al. 2016 as the paper's text states it; where the text is silent, the authors' C++
 # (GitHub curranw/Core @5fbd292). Every setting, its source and the authors' value: docs/results/idrrl_fidelity.md.
 experiment: curran_paper_swimmer3_fig6_quick
-description: 'CPU twin of configs/paper/curran_swimmer3_fig6.yaml: same variants, tiny budgets and demonstrations.'
+description: 'CPU twin of configs/paper/curran_swimmer3_fig6.yaml: same variants, tiny budgets and demonstrations; the swimmer solver with the substeps in a loop (auto_scalar: the same arithmetic, a fraction of the compile).'
 env:
   name: Swimmer3
-  static: {actions: discrete}
+  static: {actions: discrete, solver: auto_scalar}
   params: {max_steps: 200, init_angle: 3.14159265}
 variants:
 - name: q
