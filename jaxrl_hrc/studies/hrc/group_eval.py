@@ -177,10 +177,11 @@ class Programs:
         return x[self.v_idx]
 
     def _compile_all(self, stages, wait_for, timeout):
-        try:  # below the training loop's host thread, which drives the card's while loops (Linux: per thread)
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
-        except (AttributeError, OSError):
-            pass
+        if jax.default_backend() != "cpu":  # below the host thread that drives the card's while loops
+            try:  # (Linux: per thread); on a CPU backend training and compiles share the cores as equals
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
+            except (AttributeError, OSError):
+                pass
         t0 = time.monotonic()
         while wait_for is not None and not (wait_for.is_dir() and any(wait_for.iterdir())):
             if time.monotonic() - t0 > timeout:
