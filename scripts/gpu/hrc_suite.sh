@@ -118,4 +118,7 @@ for t in (out / "train").glob("*/checkpoints"):
 PY
   rm -rf $OUT/hrc_[A-Z]
 fi
+# what comes back from a GPU host is limited per file: the files over 8 MB (checkpoints of cut
+# groups, say) are listed, so a copy can leave them out and say so
+find $OUT -type f -size +8M -exec ls -l {} + > $OUT/big_files.txt 2>/dev/null
 cat $OUT/jobs.txt
