@@ -207,3 +207,37 @@ def test_learning_curves_agree_with_xla():
         assert abs(a.mean() - b.mean()) < 4 * se + 1e-6, (w, a.mean(), b.mean(), se)
     for backend, (first, last) in curves.items():
         assert last.mean() > first.mean() + 10.0, (backend, first.mean(), last.mean())
+
+
+@pytest.mark.slow
+def test_a_batch_past_int32_offsets_is_refused_or_falls_back(monkeypatch):
+    """The learners vmapped into one launch share the kernel's int32 table offsets: with the limit
+    (``launch.MAX_FLAT``) set just under 3 learners' tables, backend fused is a ValueError naming
+    the sizes when the vmap is traced, before anything compiles; backend auto runs the plain-JAX
+    reference program instead, equal to the reference Trainer; 2 learners still take the kernel."""
+    from jaxrl_hrc.algos.fused import launch
+
+    env, p = envs_mjx.make("MountainCar3D")
+    p = p.replace(max_steps=25)
+    keys = jax.random.split(jax.random.key(3), 3)
+
+    def train(backend, impl, n=3):
+        cfg = ql.resolve_static(dict(STATIC, backend=backend, n_eval_episodes=0))
+        tr = fqt.make_fused_trainer(cfg, env, impl=impl)
+        return jax.jit(jax.vmap(ql.train_from_trainer(tr), (0, None, None)))(keys[:n], HP, p)
+
+    prog = fqt.q_program(ql.resolve_static(STATIC), env)
+    per = prog.n_features * prog.n_actions  # one learner's weights
+    monkeypatch.setattr(launch, "MAX_FLAT", 3 * per - 1)
+    with pytest.raises(ValueError, match=r"3 learners x \d+ weights .* int32"):
+        train("fused", "interpret")
+    with pytest.warns(UserWarning, match="plain-JAX program"):
+        auto_c, auto_m = train("auto", "interpret")
+    ref_c, ref_m = train("auto", "reference")
+    for k in ref_m:
+        assert _same(ref_m[k], auto_m[k]), k
+    assert _same(ref_c.weights, auto_c.weights)
+    two = jax.make_jaxpr(lambda k: jax.vmap(ql.train_from_trainer(fqt.make_fused_trainer(
+        ql.resolve_static(dict(STATIC, backend="fused", n_eval_episodes=0)), env, impl="interpret")),
+        (0, None, None))(k, HP, p))(keys[:2])  # fmt: skip
+    assert "pallas_call" in str(two)

@@ -14,6 +14,7 @@ interpreter: integers exactly, floats to rounding (``tests/algos/test_fused_stag
 from __future__ import annotations
 
 import functools
+import warnings
 from typing import NamedTuple
 
 import jax
@@ -149,11 +150,47 @@ def launch_reference(prog: Program):
     return launch
 
 
-def make_launch(prog: Program, impl: str):
+def make_launch(prog: Program, impl: str, fallback: bool = False):
     """``impl``: "kernel" (Pallas on a GPU), "interpret" (the kernel in Pallas' interpreter) or
-    "reference" (plain JAX)."""
+    "reference" (plain JAX). The kernel is ``guard_batch``'ed (``fallback``: see there)."""
     if impl == "reference":
         return launch_reference(prog)
     if impl in ("kernel", "interpret"):
-        return launch_kernel(prog, impl == "interpret")
+        return guard_batch(prog, launch_kernel(prog, impl == "interpret"), fallback)
     raise ValueError(f"impl must be kernel, interpret or reference, got {impl!r}")
+
+
+MAX_FLAT = 2**31  # the kernel's table offsets are int32
+
+
+def guard_batch(prog: Program, launch, fallback: bool):
+    """``launch`` with a check of the batch it is vmapped over (the engine's learners, one launch):
+    the kernel addresses every learner's table through int32 offsets, so the learners' tables
+    together must hold fewer than ``MAX_FLAT`` weights (``coverage.table_reason`` checks one
+    learner; the batch is only known here, when the vmap is traced). Past it: a ValueError naming
+    the sizes (``backend: fused``), or with ``fallback`` (``backend: auto``) the plain-JAX reference
+    program vmapped instead (the same step and random numbers; XLA indexes each learner's table
+    apart). A vmap nested around this one multiplies the batch unchecked."""
+    per = prog.n_seeds * prog.n_features * prog.n_actions
+
+    @jax.custom_batching.custom_vmap
+    def guarded(st, hp, envp, logs):
+        return launch(st, hp, envp, logs)
+
+    @guarded.def_vmap
+    def rule(axis_size, in_batched, st, hp, envp, logs):
+        impl = launch
+        if axis_size * per >= MAX_FLAT:
+            msg = (
+                f"{axis_size} learners x {per} weights = {axis_size * per} table weights in one fused launch "
+                f"pass the kernel's int32 offsets (< {MAX_FLAT}): run fewer seeds per process or backend: xla"
+            )
+            if not fallback:
+                raise ValueError(f"static.backend: fused: {msg}")
+            warnings.warn(f"backend auto: {msg}; running the fused step's plain-JAX program instead", stacklevel=2)
+            impl = launch_reference(prog)
+        in_axes = tuple(jax.tree_util.tree_map(lambda b: 0 if b else None, ib) for ib in in_batched)
+        out = jax.vmap(impl, in_axes=in_axes)(st, hp, envp, logs)
+        return out, jax.tree_util.tree_map(lambda _: True, out)
+
+    return guarded

@@ -167,7 +167,7 @@ def _trainer(prog: Program, cfg: dict, env, impl, first_rows: int, qf_of, hp_of,
     from jaxrl_hrc.algos import qlearning as ql
 
     impl = impl or ("kernel" if jax.default_backend() == "gpu" else "interpret")
-    launch = make_launch(prog, impl)
+    launch = make_launch(prog, impl, fallback=cfg.get("backend", "auto") == "auto")
     n_updates, n_eval = cfg["total_steps"] // cfg["steps_per_update"], cfg["n_eval_episodes"]
     rows = jnp.arange(prog.n_features) < first_rows  # the rows that start at initial_weight
 
