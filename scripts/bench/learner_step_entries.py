@@ -62,7 +62,8 @@ def _notes(r: dict, peer: dict | None, first: tuple, check: str) -> str:
 
 def learner_step_entries(ls: dict, entry) -> list[dict]:
     """The entries of raw file ``ls``; ``entry`` is ``collect_entries``' entry builder."""
-    rows = [r for r in ls["results"] if "us_per_step" in r and "num_warps" not in r]
+    # a row marked invalid (a kernel past its int32 offsets) is no measurement
+    rows = [r for r in ls["results"] if "us_per_step" in r and "num_warps" not in r and "invalid" not in r]
     fused, xla = {}, {}
     for r in rows:  # per key the latest run that timed both backends (else the latest fused row)
         (fused if r["backend"] == "fused" else xla).setdefault(_key(r), {})[r.get("run", 0)] = r
